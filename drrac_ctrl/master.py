@@ -37,7 +37,6 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Callable, Iterable, Mapping
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -81,22 +80,55 @@ class SimulationInterrupted(PartialRun, KeyboardInterrupt):
     """The run was interrupted (KeyboardInterrupt: Ctrl-C, SIGINT); a KeyboardInterrupt that keeps the rows."""
 
 
+Slot = tuple[slice, np.ndarray]  # columns of a row of the result table, the view of port values that goes there
+
+
+def _runs(pairs: Iterable[tuple[int, int]]) -> list[tuple[slice, slice]]:
+    """(destination, source) index pairs as slices over runs consecutive on both sides, in order: a copy
+    of a few numbers costs the same per slice whatever its length, and slices of numpy arrays are views."""
+    runs: list[list[int]] = []
+    for d, s in pairs:
+        if runs and runs[-1][1] == d and runs[-1][3] == s:
+            runs[-1][1], runs[-1][3] = d + 1, s + 1
+        else:
+            runs.append([d, d + 1, s, s + 1])
+    return [(slice(d0, d1), slice(s0, s1)) for d0, d1, s0, s1 in runs]
+
+
 class _Plan:
-    """Per-component ports, routes and record slots for one run, and the moves a sweep makes with them."""
+    """Per-component ports, routes and record slots for one run, and the moves a sweep makes with them.
+
+    What a communication step does is prepared here: the routes as pairs of views (input port values,
+    output port values), the record slots as (columns of a row, view of port values), and the component's
+    calls bound once per run (:meth:`bind`), so that a step allocates nothing but the views of its row.
+    """
 
     def __init__(self, comp: Component):
         self.comp = comp
+        self.sampled = comp.sampled
         self.inputs: list[Port] = []  # connected inputs, one port per storage type
         self.outputs: list[Port] = []  # connected or recorded outputs
-        self.routes: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # dst, dst idx, src, src idx
-        self.out_capture: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # values, idx, result columns
+        self.routes: list[tuple[np.ndarray, np.ndarray]] = []  # views: input port values <- output port values
+        self.out_capture: list[Slot] = []  # row columns <- output port values
         self.other_ports: list[Port] = []  # recorded inputs/parameters, read back after the inputs are written
-        self.other_capture: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.other_capture: list[Slot] = []
+        self.writes: list[Callable] = []  # the component's calls, bound per run (bind)
+        self.reads: list[Callable] = []
+        self.other_reads: list[Callable] = []
+        self.step: Callable = comp.do_step
+
+    def bind(self) -> None:
+        """Bind the component's step calls (after it is instantiated)."""
+        c = self.comp
+        self.writes = [c.bind(port, True) for port in self.inputs]
+        self.reads = [c.bind(port, False) for port in self.outputs]
+        self.other_reads = [c.bind(port, False) for port in self.other_ports]
+        self.step = c.bind_step()
 
     def route(self, zero: bool = False) -> None:
         """Copy the connected outputs (or zeros) into the input ports."""
-        for dst, di, src, si in self.routes:
-            dst[di] = 0 if zero else src[si]
+        for dst, src in self.routes:
+            dst[...] = 0 if zero else src
 
     def write_inputs(self) -> None:
         for port in self.inputs:
@@ -106,14 +138,31 @@ class _Plan:
         for port in self.outputs:
             self.comp.read(port)
 
-    def send_inputs(self, recorder: "_Recorder", k: int, route: bool = True) -> None:
-        """Route (unless done already) and write the inputs; record the recorded inputs and parameters in row k."""
-        if route:
-            self.route()
-        self.write_inputs()
-        for port in self.other_ports:
-            self.comp.read(port)
-        recorder.capture(self.other_capture, k)
+    def send_inputs(self, row: np.ndarray, t: float) -> None:
+        """Write the (routed) inputs; record the recorded inputs and parameters in the row."""
+        comp = self.comp
+        for call in self.writes:
+            status = call()
+            if status:
+                comp.failed(call, status, t)
+        if self.other_reads:
+            for call in self.other_reads:
+                status = call()
+                if status:
+                    comp.failed(call, status, t)
+            for cols, values in self.other_capture:
+                row[cols] = values
+
+    def receive_outputs(self, row: np.ndarray, t: float) -> None:
+        """Read the outputs at t after a step; a sampled component's go into the row."""
+        comp = self.comp
+        for call in self.reads:
+            status = call()
+            if status:
+                comp.failed(call, status, t)
+        if self.sampled:
+            for cols, values in self.out_capture:
+                row[cols] = values
 
 
 class _Recorder:
@@ -121,18 +170,40 @@ class _Recorder:
     the limits that end a run early; the structured result of the complete rows."""
 
     def __init__(self, data: np.ndarray, recorded: list[tuple[str, Variable]], limit_cols: list[int],
-                 limit_vals: list[float], limits: Mapping[str, float] | None, units: Callable):
+                 limit_vals: list[float], limits: Mapping[str, float] | None, units: Callable, before: set[int]):
         self.data, self.recorded, self.limits, self.units = data, recorded, limits, units
         self.limit_cols, self.limit_vals = limit_cols, limit_vals
-        self._cols, self._bounds = np.array(limit_cols, dtype=int), np.array(limit_vals)
+        # A row is checked twice: before the sweep in the columns filled before it (``before``: the
+        # continuous components' outputs, which the sweep does not change), when the others still hold
+        # the zeros of the table, and after the sweep in the others.
+        pairs = list(zip(limit_cols, limit_vals))
+        self.zero_fails = any(not 0.0 <= b for c, b in pairs if c not in before)
+        self.before = self._checks([(c, b) for c, b in pairs if c in before])
+        self.after = self._checks([(c, b) for c, b in pairs if c not in before])
 
-    def capture(self, slots: list[tuple[np.ndarray, np.ndarray, np.ndarray]], k: int) -> None:
-        for values, idx, cols in slots:
-            self.data[k, cols] = values[idx]
+    @staticmethod
+    def _checks(pairs: list[tuple[int, float]]) -> list[tuple[slice, float, np.ndarray]]:
+        """The limits over runs of consecutive columns: (columns, a squared bound below which their sum
+        of squares proves every value within its bound, the bounds). The sum of squares, one call,
+        propagates NaN and inf and is at least the square of any value beyond its bound, so the exact
+        test runs only near a bound."""
+        checks, start = [], 0
+        for cols, _ in _runs((c, c) for c, _ in pairs):
+            bounds = np.array([b for _, b in pairs[start:start + cols.stop - cols.start]], dtype=float)
+            start += cols.stop - cols.start
+            low = float(bounds.min())
+            checks.append((cols, low * low * (1.0 - 1e-9) if low >= 0.0 else -1.0, bounds))
+        return checks
 
-    def exceeded(self, k: int) -> bool:
-        """Whether row k has a value beyond its limit or not finite."""
-        return bool(self.limit_cols) and not np.all(np.abs(self.data[k, self._cols]) <= self._bounds)
+    def exceeded(self, row: np.ndarray, before: bool) -> bool:
+        """Whether the row has a value beyond its limit or not finite, before the sweep or after it."""
+        if before and self.zero_fails:
+            return True
+        for cols, below, bounds in self.before if before else self.after:
+            v = row[cols]
+            if not v.dot(v) < below and not np.all(np.abs(v) <= bounds):
+                return True
+        return False
 
     def result(self, rows: int) -> np.ndarray:
         """The first ``rows`` rows as a structured array (``time``, ``instance.variable`` ...)."""
@@ -163,6 +234,11 @@ class _Recorder:
                                      result, t, self.units(result.dtype.names))
 
 
+def _failure(p: _Plan, what: str, t: float, e: Exception) -> ComponentError:
+    """What went wrong in a component's call, naming the component, the call and the time."""
+    return ComponentError(f"{p.comp.describe()}: {what} failed at t = {t:.9g} s: {type(e).__name__}: {e}")
+
+
 def _call(what: str, p: _Plan, t: float, fn: Callable, *args: Any) -> None:
     """fn(*args); what goes wrong in it becomes a ComponentError naming the component, the call and the time."""
     try:
@@ -170,38 +246,64 @@ def _call(what: str, p: _Plan, t: float, fn: Callable, *args: Any) -> None:
     except ComponentError:
         raise
     except Exception as e:
-        raise ComponentError(f"{p.comp.describe()}: {what} failed at t = {t:.9g} s: {type(e).__name__}: {e}") from e
+        raise _failure(p, what, t, e) from e
 
 
-def _gauss_seidel(order: list[_Plan], rec: _Recorder, k: int, t: float, h: float, final: bool) -> None:
+# The sweeps. Each stage of a component's step runs under ``what`` (for the error message); a try block
+# costs nothing until something is raised.
+
+def _gauss_seidel(order: list[_Plan], row: np.ndarray, t: float, h: float, final: bool) -> None:
     """One sweep in order: each component's inputs from the outputs as they are now, its step, its outputs.
     The final sweep steps the sampled components only."""
     for p in order:
-        _call("set inputs", p, t, p.send_inputs, rec, k)
-        if final and not p.comp.sampled:
-            continue
-        _call("do_step", p, t, p.comp.do_step, t, h)
-        _call("get outputs", p, t, p.read_outputs)
-        if p.comp.sampled:
-            rec.capture(p.out_capture, k)
+        what = "set inputs"
+        try:
+            for dst, src in p.routes:
+                dst[...] = src
+            p.send_inputs(row, t)
+            if final and not p.sampled:
+                continue
+            what = "do_step"
+            status = p.step(t, h)
+            if status:
+                p.comp.failed(p.step, status, t)
+            what = "get outputs"
+            p.receive_outputs(row, t + h)
+        except ComponentError:
+            raise
+        except Exception as e:
+            raise _failure(p, what, t, e) from e
 
 
-def _jacobi(order: list[_Plan], rec: _Recorder, k: int, t: float, h: float, final: bool,
-            zero_start: bool = False) -> None:
-    """One sweep on the outputs of the previous communication point (at k = 0 zeros instead, with
-    ``zero_start``): all inputs first, then all steps, then all outputs. The final sweep steps the sampled
-    components only."""
+def _jacobi(order: list[_Plan], row: np.ndarray, t: float, h: float, final: bool, zero: bool) -> None:
+    """One sweep on the outputs of the previous communication point (zeros instead with ``zero``): all
+    inputs first, then all steps, then all outputs. The final sweep steps the sampled components only."""
     for p in order:
-        p.route(zero_start and k == 0)
+        p.route(zero)
     for p in order:
-        _call("set inputs", p, t, p.send_inputs, rec, k, False)
-    stepping = [p for p in order if p.comp.sampled or not final]
+        try:
+            p.send_inputs(row, t)
+        except ComponentError:
+            raise
+        except Exception as e:
+            raise _failure(p, "set inputs", t, e) from e
+    stepping = [p for p in order if p.sampled] if final else order
     for p in stepping:
-        _call("do_step", p, t, p.comp.do_step, t, h)
+        try:
+            status = p.step(t, h)
+            if status:
+                p.comp.failed(p.step, status, t)
+        except ComponentError:
+            raise
+        except Exception as e:
+            raise _failure(p, "do_step", t, e) from e
     for p in stepping:
-        _call("get outputs", p, t, p.read_outputs)
-        if p.comp.sampled:
-            rec.capture(p.out_capture, k)
+        try:
+            p.receive_outputs(row, t + h)
+        except ComponentError:
+            raise
+        except Exception as e:
+            raise _failure(p, "get outputs", t, e) from e
 
 
 def _ports_by_storage(comp: Component, variables: list[Variable]) -> tuple[list[Port], dict[str, tuple[Port, int]]]:
@@ -401,7 +503,7 @@ class Master:
             entry[0].append(di)
             entry[1].append(si)
         for (d, _, _), (di, si, dport, sport) in routes.items():
-            plans[d].routes.append((dport.values, np.array(di), sport.values, np.array(si)))
+            plans[d].routes += [(dport.values[dst], sport.values[src]) for dst, src in _runs(zip(di, si))]
         # Record slots: outputs come out of the output ports, anything else out of extra ports read back.
         others: dict[str, list[tuple[Variable, int]]] = {name: [] for name in plans}
         out_slots: dict[tuple[str, int], tuple[np.ndarray, list[int], list[int]]] = {}
@@ -414,7 +516,7 @@ class Master:
             else:
                 others[inst].append((v, col))
         for (inst, _), (values, idx, cols) in out_slots.items():
-            plans[inst].out_capture.append((values, np.array(idx), np.array(cols)))
+            plans[inst].out_capture += [(c, values[i]) for c, i in _runs(zip(cols, idx))]
         for inst, entries in others.items():
             if entries:
                 ports, where = _ports_by_storage(plans[inst].comp, [v for v, _ in entries])
@@ -425,7 +527,8 @@ class Master:
                     slot = by_port.setdefault(id(port), (port.values, [], []))
                     slot[1].append(i)
                     slot[2].append(col)
-                plans[inst].other_capture = [(vals, np.array(i), np.array(c)) for vals, i, c in by_port.values()]
+                plans[inst].other_capture = [(c, vals[i]) for vals, idx, cols in by_port.values()
+                                             for c, i in _runs(zip(cols, idx))]
         return plans
 
     def run(
@@ -460,11 +563,13 @@ class Master:
         recorded, limit_cols, limit_vals = self._record_with_limits(limits)
         data = self._table(n_steps, len(recorded), stop_time, step_size, start_time, limits)
         data[:, 0] = start_time + step_size * np.arange(n_steps + 1)
-        rec = _Recorder(data, recorded, limit_cols, limit_vals, limits, self.units)
         plans = self._plan(recorded)
         order = [plans[name] for name in self._components]
-        continuous = [p for p in order if not p.comp.sampled]
-        sweep = _gauss_seidel if ordering == "gauss-seidel" else partial(_jacobi, zero_start=initial_inputs == "zero")
+        pre = [slot for p in order if not p.sampled for slot in p.out_capture]  # continuous outputs at t_k
+        rec = _Recorder(data, recorded, limit_cols, limit_vals, limits, self.units,
+                        {c for cols, _ in pre for c in range(cols.start, cols.stop)})
+        limited_before, limited_after = bool(rec.before or rec.zero_fails), bool(rec.after)
+        zero_start = ordering == "jacobi" and initial_inputs == "zero"
         every = max(1, n_steps // 200)
         stopped: tuple[int, bool] | None = None  # (row, whether it is complete) that left a limit
         done = 0  # rows complete so far: what an interrupted run keeps
@@ -472,14 +577,18 @@ class Master:
         try:
             self._initialize(order, start_time, initial_inputs == "iterated")
             for k in range(n_steps + 1):
-                t = data[k, 0]
-                for p in continuous:
-                    rec.capture(p.out_capture, k)
-                if rec.exceeded(k):  # before the state reaches any other component
+                t = start_time + step_size * k  # data[k, 0] (the same arithmetic), as a float
+                row = data[k]
+                for cols, values in pre:
+                    row[cols] = values
+                if limited_before and rec.exceeded(row, True):  # before the state reaches any other component
                     stopped = (k, False)
                     break
-                sweep(order, rec, k, t, step_size, k == n_steps)
-                if rec.exceeded(k):
+                if ordering == "jacobi":
+                    _jacobi(order, row, t, step_size, k == n_steps, zero_start and k == 0)
+                else:
+                    _gauss_seidel(order, row, t, step_size, k == n_steps)
+                if limited_after and rec.exceeded(row, False):
                     stopped = (k, True)
                     break
                 done = k + 1
@@ -523,6 +632,7 @@ class Master:
         t0 = start_time
         for p in order:
             _call("instantiate", p, t0, p.comp.instantiate, t0)
+            _call("instantiate", p, t0, p.bind)
             _call("set start values", p, t0, write_values, p.comp, self._values[p.comp.name])
         for p in order:
             _call("enter_initialization_mode", p, t0, p.comp.enter_initialization_mode)

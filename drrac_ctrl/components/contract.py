@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import re
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, Sequence
 
 import numpy as np
@@ -173,6 +175,22 @@ class Component(ABC):
     @abstractmethod
     def do_step(self, t: float, h: float) -> None:
         """Advance over [t, t + h)."""
+
+    # The calls of a communication step, bound once per run after instantiate. What a bound call returns,
+    # if true, is passed to failed(), which raises if it means a failure: an FMU returns its FMI status,
+    # checked by one comparison in the step, while a component in Python raises in the call itself.
+
+    def bind(self, port: Port, write: bool) -> Callable[[], Any]:
+        """A call without arguments that does write(port) (``write``) or read(port)."""
+        return partial(self.write if write else self.read, port)
+
+    def bind_step(self) -> Callable[[float, float], Any]:
+        """A call (t, h) that does do_step(t, h)."""
+        return self.do_step
+
+    def failed(self, call: Callable, status: Any, time: float | None) -> None:
+        """A bound ``call`` returned ``status`` (true) at ``time``: raise a ComponentError if that means a
+        failure. Here it does not: read, write and do_step raise themselves, what they return is ignored."""
 
     def terminate(self) -> None:
         """End the run and release the instance."""

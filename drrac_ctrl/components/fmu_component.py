@@ -6,6 +6,11 @@ The controller FMUs say in their modelDescription.xml that their outputs are hel
 Annotation in FMI 3.0), so an FMU is taken as sampled exactly when it carries that annotation, unless told
 otherwise. Of an FMI 3.0 FMU, the variables of the FMI 2.0 types are used (Float64 as Real; Int64
 enumerations; Boolean), without the independent variable and the event indicators.
+
+The calls of every communication step (get/set of the connected and recorded values, doStep) bypass
+FMPy's wrappers, which log and check each call in Python: they are bare ctypes function pointers of the
+FMU's library on C arrays prepared once (``_FMI2Calls``, ``_FMI3Calls``), returning the FMI status for the
+caller to check.
 """
 from __future__ import annotations
 
@@ -14,6 +19,8 @@ import ctypes
 import os
 import shutil
 import zipfile
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Sequence
 
@@ -112,6 +119,87 @@ class _FMUPort(Port):
             self.c_values = self.values.ctypes.data_as(ctypes.POINTER(ctype))
 
 
+class _FMI2Calls:
+    """The FMI 2.0 functions of one instance that a communication step calls, as bare ctypes calls.
+
+    Each comes from the FMU's library as a function pointer of its own (FMPy's carry argtypes, and its
+    wrappers log and raise in Python), its arguments prepared once: the get/set calls take ctypes objects
+    only (no conversion), doStep converts its two times. A call returns the fmi2Status; each carries the
+    name of its FMI function (``fmi_function``) for the error message.
+    """
+
+    SET = {REAL: "fmi2SetReal", INTEGER: "fmi2SetInteger", BOOLEAN: "fmi2SetBoolean"}
+    GET = {REAL: "fmi2GetReal", INTEGER: "fmi2GetInteger", BOOLEAN: "fmi2GetBoolean"}
+
+    def __init__(self, comp: FMUComponent):
+        self.dll, self.instance = comp.fmu.dll, ctypes.c_void_p(comp.fmu.component)
+
+    def transfer(self, port: _FMUPort, write: bool) -> Callable[[], int]:
+        """fmi2Set<Type> (``write``) or fmi2Get<Type> of the port's values."""
+        name = (self.SET if write else self.GET)[port.storage]
+        call = partial(self.dll[name], self.instance, port.c_vrs, ctypes.c_size_t(len(port)), port.c_values)
+        call.fmi_function = name
+        return call
+
+    def step(self) -> Callable[[float, float], int]:
+        """fmi2DoStep(t, h) without an FMU state set back before t."""
+        do_step, instance = self.dll["fmi2DoStep"], self.instance  # dll[name]: a function pointer of its own
+        do_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+
+        def step(t: float, h: float) -> int:
+            return do_step(instance, t, h, 1)
+
+        step.fmi_function = "fmi2DoStep"
+        return step
+
+
+class _FMI3Calls:
+    """The same for FMI 3.0 (see :class:`_FMI2Calls`): nValues after the values; enumerations and Booleans
+    through the port's buffer of their C type, copied around the call; fmi3DoStep's outputs in the
+    component's flags, a request to end the simulation raised as a ComponentError."""
+
+    SET = {REAL: "fmi3SetFloat64", INTEGER: "fmi3SetInt64", BOOLEAN: "fmi3SetBoolean"}
+    GET = {REAL: "fmi3GetFloat64", INTEGER: "fmi3GetInt64", BOOLEAN: "fmi3GetBoolean"}
+
+    def __init__(self, comp: FMUComponent):
+        self.comp, self.dll, self.instance = comp, comp.fmu.dll, ctypes.c_void_p(comp.fmu.component)
+
+    def transfer(self, port: _FMUPort, write: bool) -> Callable[[], int]:
+        name = (self.SET if write else self.GET)[port.storage]
+        n = ctypes.c_size_t(len(port))
+        call = partial(self.dll[name], self.instance, port.c_vrs, n, port.c_values, n)
+        if port.c_buffer is not None:
+            values, buffer, bare = port.values, port.c_buffer, call
+            if write:
+                def call() -> int:
+                    buffer[:] = values
+                    return bare()
+            else:
+                def call() -> int:
+                    status = bare()
+                    values[:] = buffer
+                    return status
+        call.fmi_function = name
+        return call
+
+    def step(self) -> Callable[[float, float], int]:
+        """fmi3DoStep(t, h) without an FMU state set back before t."""
+        do_step, instance, comp = self.dll["fmi3DoStep"], self.instance, self.comp
+        do_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                            *[ctypes.POINTER(fmi3Boolean)] * 3, ctypes.POINTER(fmi3Float64))
+        outputs, terminate = comp._step_outputs, comp._step_flags[1]
+
+        def step(t: float, h: float) -> int:
+            status = do_step(instance, t, h, True, *outputs)
+            if terminate and status <= 1:  # a failed step is reported by its status
+                raise ComponentError(f"FMU instance {comp.name!r} ({comp.path.name}): fmi3DoStep at t = {t:.9g} s "
+                                     "asked to end the simulation (terminateSimulation)")
+            return status
+
+        step.fmi_function = "fmi3DoStep"
+        return step
+
+
 def _holds_samples(path: Path) -> bool:
     """True if the FMU's modelDescription.xml carries this project's ZeroOrderHold annotation."""
     from xml.etree import ElementTree as ET
@@ -206,30 +294,30 @@ class FMUComponent(Component):
             lines = "\n".join(f"  {line}" for line in self.log) or "  (the FMU logged nothing)"
             raise ComponentError(f"FMU instance {self.name!r} ({self.path.name}): {call} returned NULL\n"
                                  f"FMU log:\n{lines}")
-        fmu = self.fmu
         if self.fmi == 2:
-            self._call("fmi2SetupExperiment", fmu.setupExperiment, None, start_time, None)
-            self._get = {REAL: fmu.fmi2GetReal, INTEGER: fmu.fmi2GetInteger, BOOLEAN: fmu.fmi2GetBoolean}
-            self._set = {REAL: fmu.fmi2SetReal, INTEGER: fmu.fmi2SetInteger, BOOLEAN: fmu.fmi2SetBoolean}
-        else:
-            self._get = {REAL: fmu.fmi3GetFloat64, INTEGER: fmu.fmi3GetInt64, BOOLEAN: fmu.fmi3GetBoolean}
-            self._set = {REAL: fmu.fmi3SetFloat64, INTEGER: fmu.fmi3SetInt64, BOOLEAN: fmu.fmi3SetBoolean}
+            self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, None)
 
     def read(self, port: Port) -> None:
-        if len(port):
-            f = self._get[port.storage]
-            n = (len(port),) if self.fmi == 3 else ()  # FMI 3.0: nValues, one per scalar
-            self._call(f.__name__, f, self.fmu.component, port.c_vrs, len(port), port.c_values, *n)
-            if port.c_buffer is not None:
-                port.values[:] = port.c_buffer
+        self._transfer(port, write=False)
 
     def write(self, port: Port) -> None:
+        self._transfer(port, write=True)
+
+    def _transfer(self, port: Port, write: bool) -> None:
         if len(port):
-            f = self._set[port.storage]
-            if port.c_buffer is not None:
-                port.c_buffer[:] = port.values
-            n = (len(port),) if self.fmi == 3 else ()
-            self._call(f.__name__, f, self.fmu.component, port.c_vrs, len(port), port.c_values, *n)
+            call = self.bind(port, write)
+            self.failed(call, call(), self._time)
+
+    def bind(self, port: Port, write: bool) -> Callable[[], int]:
+        return (_FMI2Calls if self.fmi == 2 else _FMI3Calls)(self).transfer(port, write)
+
+    def bind_step(self) -> Callable[[float, float], int]:
+        return (_FMI2Calls if self.fmi == 2 else _FMI3Calls)(self).step()
+
+    def failed(self, call: Callable, status: int, time: float | None) -> None:
+        """Raise FMUError if the FMI status of a bound call is worse than a warning."""
+        if status > 1:
+            raise FMUError(self.name, self.path.name, call.fmi_function, time, status, self.log)
 
     def enter_initialization_mode(self) -> None:
         if self.fmi == 2:
@@ -242,13 +330,8 @@ class FMUComponent(Component):
 
     def do_step(self, t: float, h: float) -> None:
         self._time = t
-        if self.fmi == 2:
-            self._call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, 1)
-        else:
-            self._call("fmi3DoStep", self.fmu.fmi3DoStep, self.fmu.component, t, h, True, *self._step_outputs)
-            if self._step_flags[1]:  # terminateSimulation
-                raise ComponentError(f"FMU instance {self.name!r} ({self.path.name}): fmi3DoStep at t = {t:.9g} s "
-                                     "asked to end the simulation (terminateSimulation)")
+        step = self.bind_step()
+        self.failed(step, step(t, h), t)
         self._time = t + h  # the communication point reached: where later get/set calls happen
 
     def terminate(self) -> None:
