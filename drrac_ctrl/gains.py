@@ -1,4 +1,4 @@
-"""Gain design and analysis of the sampled computed-torque loop, with python-control.
+"""Gain design and analysis of the sampled computed-torque loop.
 
 With ideal computed torque (eqs. 4-5) and far from singularities, every task axis of the resolved-
 acceleration loop (eq. 6) is a double integrator x'' = a* driven by the PD law a* = kp (r_d - x) - kd x'.
@@ -24,6 +24,11 @@ kd Ts < 2; kp' Ts/2 < kd' since kp Ts/2 < kd and gamma r Ts / 2 < 1 with r <= kd
 VRRAC is stable where the paper's is. At an exact singularity (alpha = gamma = 0) kp' = 0: the velocity is
 removed in one sample and the position held, as DRRAC's eq. (27) does. This is a frozen-Jacobian argument;
 it says nothing about J changing along the motion.
+
+The ZOH model of a double integrator is exact in closed form (``zoh_double_integrator``), so the analysis
+is a few lines of numpy: ``drrac run`` checks the gains of every run without importing python-control
+(with scipy.signal and matplotlib behind it, about a second). :func:`sampled_loop` gives the same loop as a
+python-control system for further analysis.
 """
 from __future__ import annotations
 
@@ -34,13 +39,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import brentq
 
 if TYPE_CHECKING:
     import control
-
-# python-control (with scipy.signal and matplotlib behind it) takes ~2 s to import; it is imported where a
-# loop is analysed, so that the FMU-only paths (``drrac list``, ``drrac run`` with FMUs) do not pay for it.
 
 # Warning thresholds of check_gains:
 # - zeta < 0.5: the equivalent damping of the worst closed-loop pole; below 0.5 a second-order response
@@ -68,8 +69,8 @@ class LoopAnalysis:
     delay_samples: int
     poles: np.ndarray  # closed-loop poles in the z-plane
     spectral_radius: float  # max |pole|; < 1 for asymptotic stability
-    pole_wn: np.ndarray  # equivalent natural frequency of each pole, s = ln(z)/Ts [rad/s] (control.damp)
-    pole_zeta: np.ndarray  # equivalent damping ratio of each pole (control.damp)
+    pole_wn: np.ndarray  # equivalent natural frequency of each pole, s = ln(z)/Ts [rad/s] (as control.damp)
+    pole_zeta: np.ndarray  # equivalent damping ratio of each pole (as control.damp)
     zeta: float  # the worst (smallest) damping ratio over the poles
     wn: float  # natural frequency of the dominant (largest-modulus) pole [rad/s]
     gain_margin: float  # factor on the loop gain to the stability limit (inf if none); < 1: unstable
@@ -104,47 +105,66 @@ def _check(kp: float, kd: float, Ts: float, delay_samples: int) -> None:
         raise ValueError(f"delay_samples must be 0 or 1, got {delay_samples!r}")
 
 
-def _pd_and_plant(kp: float, kd: float, Ts: float, delay_samples: int):
-    # Outputs of the ZOH plant: sampled position and velocity; the PD is the static row [kp, kd] on them,
-    # preceded by a one-sample delay z^-1 when the computation takes a whole period.
-    import control
+def zoh_double_integrator(Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of x = (position, velocity) under a force held over each sample: x+ = A x + B u, exactly."""
+    return np.array([[1.0, Ts], [0.0, 1.0]]), np.array([[Ts * Ts / 2.0], [Ts]])
 
-    plant = control.c2d(control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2), np.zeros((2, 1))), Ts, "zoh")
-    pd = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[kp, kd]], dt=Ts)
+
+def _loop(kp: float, kd: float, Ts: float, delay_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, K) of the sampled loop broken where the PD's output e = K x enters: x+ = A x + B e, and e = -K x
+    closes it. The states are those of the ZOH plant, with a delay one more, the command held over the
+    next sample (u_k = e_{k-1})."""
+    A, B = zoh_double_integrator(Ts)
+    K = np.array([[kp, kd]])
     if delay_samples:
-        pd = control.ss(control.tf([1.0], [1.0, 0.0], Ts)) * pd
-    return plant, pd
+        A, B, K = np.block([[A, B], [np.zeros((1, 3))]]), np.array([[0.0], [0.0], [1.0]]), np.hstack([K, [[0.0]]])
+    return A, B, K
 
 
 def sampled_loop(kp: float, kd: float, Ts: float, delay_samples: int = 0) -> control.StateSpace:
-    """Discrete closed loop, input r_d, outputs (position, velocity): u = kp r_d - [kp, kd] x (delayed)."""
+    """Discrete closed loop as a python-control system, input r_d, outputs (position, velocity):
+    u = kp r_d - [kp, kd] x (delayed)."""
     import control
 
     _check(kp, kd, Ts, delay_samples)
-    plant, pd = _pd_and_plant(kp, kd, Ts, delay_samples)
-    return control.feedback(plant, pd) * kp
+    A, B, K = _loop(kp, kd, Ts, delay_samples)
+    n = len(A)
+    B_ref = np.vstack([zoh_double_integrator(Ts)[1], np.zeros((n - 2, 1))])  # r_d enters at the plant, undelayed
+    return control.ss(A - B @ K, B_ref * kp, np.eye(2, n), np.zeros((2, 1)), Ts)
 
 
-def _margins(loop: control.StateSpace, Ts: float) -> tuple[float, float]:
-    """(gain margin, phase margin [deg]) of the loop L(z) = PD * plant, broken at the plant input.
+def _bisect(f, a: float, b: float) -> float:
+    """A root of f in [a, b], where f changes sign, to a few units in the last place of the frequency."""
+    fa = f(a)
+    while b - a > 4.0 * np.spacing(b):
+        mid = 0.5 * (a + b)
+        fm = f(mid)
+        if (fm < 0.0) == (fa < 0.0):
+            a, fa = mid, fm
+        else:
+            b = mid
+    return 0.5 * (a + b)
 
-    From the frequency response on (0, pi/Ts], refined by root finding: control.stability_margins takes
-    the -180 deg asymptote of the double integrator at w -> 0 for a crossing and can miss the one exactly
-    at the Nyquist frequency, where the undelayed loop crosses.
+
+def _margins(A: np.ndarray, B: np.ndarray, K: np.ndarray, Ts: float) -> tuple[float, float]:
+    """(gain margin, phase margin [deg]) of the loop L(z) = K (zI - A)^-1 B, broken at the plant input.
+
+    From the frequency response on (0, pi/Ts], refined by root finding (a crossing exactly at the Nyquist
+    frequency, where the undelayed loop crosses, is taken from the end of the grid).
     """
-    import control
-
-    tf = control.tf(loop)  # polynomial evaluation: vectorised over the frequency grid
+    eye = np.eye(len(A))
 
     def L(w: float | np.ndarray) -> np.ndarray:
-        return np.asarray(tf(np.exp(1j * np.asarray(w) * Ts)), dtype=complex).reshape(np.shape(w))
+        z = np.exp(1j * np.atleast_1d(w) * Ts)
+        x = np.linalg.solve(z[:, None, None] * eye - A, np.broadcast_to(B, (len(z), *B.shape)))
+        return (K @ x)[:, 0, 0].reshape(np.shape(w))
 
     w_ny = math.pi / Ts
     w = np.geomspace(1e-4 * w_ny, w_ny, 2000)
     resp = L(w)
     gms: list[float] = []
     for i in np.nonzero(np.diff(np.sign(resp.imag)) != 0)[0]:
-        wc = brentq(lambda x: float(L(x).imag), w[i], w[i + 1])
+        wc = _bisect(lambda x: float(L(x).imag), w[i], w[i + 1])
         if L(wc).real < 0.0:
             gms.append(1.0 / abs(complex(L(wc))))
     if resp[-1].real < 0.0 and abs(resp[-1].imag) <= 1e-9 * abs(resp[-1]):
@@ -152,28 +172,30 @@ def _margins(loop: control.StateSpace, Ts: float) -> tuple[float, float]:
     pms: list[float] = []
     mag = np.abs(resp) - 1.0
     for i in np.nonzero(np.diff(np.sign(mag)) != 0)[0]:
-        wc = brentq(lambda x: float(abs(L(x))) - 1.0, w[i], w[i + 1])
+        wc = _bisect(lambda x: float(abs(L(x))) - 1.0, w[i], w[i + 1])
         pms.append((math.degrees(np.angle(complex(L(wc)))) + 360.0) % 360.0 - 180.0)  # in [-180, 180)
     return (min(gms) if gms else math.inf), (min(pms) if pms else math.inf)
 
 
 def analyse(kp: float, kd: float, Ts: float, delay_samples: int = 0) -> LoopAnalysis:
-    """Poles, spectral radius, equivalent damping (control.damp), margins and a verdict of one axis."""
-    import control
+    """Poles, spectral radius, equivalent damping, margins and a verdict of one axis.
 
+    The equivalent natural frequency and damping of a pole z are those of s = ln(z) / Ts, as python-control's
+    ``damp`` defines them: wn = |s|, zeta = -Re(s) / |s|.
+    """
     _check(kp, kd, Ts, delay_samples)
-    plant, pd = _pd_and_plant(kp, kd, Ts, delay_samples)
-    closed = control.feedback(plant, pd)
-    poles = np.asarray(control.poles(closed), dtype=complex)
+    A, B, K = _loop(kp, kd, Ts, delay_samples)
+    poles = np.linalg.eigvals(A - B @ K).astype(complex)
     with warnings.catch_warnings():  # a pole at z = 0 (deadbeat) has ln(z) = -inf
         warnings.simplefilter("ignore", RuntimeWarning)
-        wn, zeta, _ = control.damp(closed, doprint=False)
-    wn, zeta = np.asarray(wn, dtype=float), np.asarray(zeta, dtype=float)
+        s = np.log(poles) / Ts
+        wn = np.abs(s)
+        zeta = -s.real / wn
     zeta = np.where(np.abs(poles) == 0.0, 1.0, zeta)  # deadbeat poles are perfectly damped
     zeta = np.where(np.isnan(zeta), 0.0, zeta)  # a pole at z = 1 (s = 0, an undamped integrator)
     radius = float(np.max(np.abs(poles)))
     stable = radius < 1.0
-    gm, pm = _margins(pd * plant, Ts)
+    gm, pm = _margins(A, B, K, Ts)
     dominant = int(np.argmax(np.abs(poles)))
     zeta_min = float(np.min(zeta))
     problems = []
@@ -296,6 +318,8 @@ def robust_ratio_range(kp: float, kv: float, Ts: float) -> tuple[float, float]:
     The ratio is scanned on (0, 2.5] (beyond 2 the torque lag alone is unstable) and both ends refined by
     root finding; the lowest is 0 when the loop is stable for every small ratio.
     """
+    from scipy.optimize import brentq
+
     grid = np.linspace(1e-4, 2.5, 501)
     stable = np.array([_radius(r, kp, kv, Ts) < 1.0 for r in grid])
     if not stable.any():

@@ -11,7 +11,6 @@ velocities and centre-of-mass heights, used to check the Newton-Euler results.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from .kinematics import joint_axes, link_frames
 from .robot import Robot
@@ -148,6 +147,8 @@ def forward_dynamics(
         M = M + np.diag(_armature(robot))
     if friction:
         f = f + friction_torque(robot, qd)
+    from scipy.linalg import LinAlgError, cho_factor, cho_solve  # on first use: runs of the FMUs need no scipy
+
     try:
         factor = cho_factor(M, check_finite=False)
     except LinAlgError:

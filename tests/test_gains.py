@@ -6,7 +6,8 @@ import control
 import numpy as np
 import pytest
 
-from drrac_ctrl.gains import GainWarning, analyse, check_gains, critically_damped, sampled_loop, vrrac_equivalent_gains
+from drrac_ctrl.gains import (GainWarning, analyse, check_gains, critically_damped, sampled_loop,
+                              vrrac_equivalent_gains, zoh_double_integrator)
 
 
 def characteristic_roots(kp, kd, T, delay):
@@ -37,6 +38,27 @@ def test_poles_match_the_hand_derived_polynomial(kp, kd, T, delay):
     a = analyse(kp, kd, T, delay)
     np.testing.assert_allclose(sorted_c(a.poles), sorted_c(characteristic_roots(kp, kd, T, delay)), atol=1e-9)
     assert a.spectral_radius == pytest.approx(np.abs(a.poles).max())
+
+
+@pytest.mark.parametrize("kp,kd,T", [(100, 20, 0.005), (2500, 30, 0.002), (100, 2, 0.005), (1e4, 800, 0.005)])
+@pytest.mark.parametrize("delay", [0, 1])
+def test_poles_and_damping_match_python_control(kp, kd, T, delay):
+    """The same loop built with python-control: c2d of the continuous double integrator, the PD (behind a
+    delay z^-1) in the feedback path."""
+    A, B = zoh_double_integrator(T)
+    plant = control.c2d(control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2), np.zeros((2, 1))), T, "zoh")
+    np.testing.assert_allclose(plant.A, A, rtol=1e-12)
+    np.testing.assert_allclose(plant.B, B, rtol=1e-12)
+    pd = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[kp, kd]], dt=T)
+    if delay:
+        pd = control.ss(control.tf([1.0], [1.0, 0.0], T)) * pd
+    closed = control.feedback(plant, pd)
+    a = analyse(kp, kd, T, delay)
+    np.testing.assert_allclose(sorted_c(a.poles), sorted_c(control.poles(closed)), atol=1e-9)
+    wn, zeta, poles = control.damp(closed, doprint=False)
+    order, ours = np.argsort(np.round(poles, 9)), np.argsort(np.round(a.poles, 9))
+    np.testing.assert_allclose(a.pole_wn[ours], wn[order], rtol=1e-6)
+    np.testing.assert_allclose(a.pole_zeta[ours], zeta[order], rtol=1e-6, atol=1e-9)
 
 
 @pytest.mark.parametrize("T", [1e-3, 1e-4, 1e-5])
