@@ -148,24 +148,24 @@ class JacobianSVD(NamedTuple):
 
 
 def task_svd(J: np.ndarray) -> JacobianSVD:
-    """The one SVD of the task Jacobian J (m x n, m <= n) that all laws use."""
+    """The one SVD of the task Jacobian J (m x n, m <= n) that all laws use; of each of a stack (..., m, n)."""
     J = np.asarray(J, dtype=float)
-    if J.ndim != 2 or J.shape[0] > J.shape[1] or J.shape[0] == 0:
+    if J.ndim < 2 or J.shape[-2] > J.shape[-1] or J.shape[-2] == 0:
         raise ValueError(f"task Jacobian must be m x n with 1 <= m <= n, got shape {J.shape}")
     if not np.all(np.isfinite(J)):
         raise ValueError("task Jacobian has non-finite entries")
     U, s, Vt = np.linalg.svd(J, full_matrices=True)
     # A singular value at the rounding noise eps |J|_F is 0, as the C core returns it (drc_svd): laws whose
     # gain sigma / (sigma^2 + d^2) has a small d must not depend on which noise an SVD leaves there.
-    s = np.where(s <= np.finfo(float).eps * np.linalg.norm(J), 0.0, s)
+    s = np.where(s <= np.finfo(float).eps * np.linalg.norm(J, axis=(-2, -1))[..., None], 0.0, s)
     # Singular vectors are defined up to sign (and, for repeated sigma or the null space, up to rotation);
     # the laws do not depend on it, but the reported components V^T q' do. Fix the sign so that the
     # largest-magnitude entry of each v_i is positive, flipping u_i with v_i so that J = U S V^T still holds.
-    m, n = J.shape
-    sign = np.sign(Vt[np.arange(n), np.argmax(np.abs(Vt), axis=1)])
+    m = J.shape[-2]
+    sign = np.sign(np.take_along_axis(Vt, np.argmax(np.abs(Vt), axis=-1)[..., None], axis=-1)[..., 0])
     sign[sign == 0.0] = 1.0
-    Vt = Vt * sign[:, None]
-    U = U * sign[:m]
+    Vt = Vt * sign[..., :, None]
+    U = U * sign[..., None, :m]
     return JacobianSVD(U, s, Vt)
 
 

@@ -42,15 +42,14 @@ def singular_history(robot: Robot, task: str, q: np.ndarray, qd: np.ndarray, qdd
     """d_k, v_m^T q', v_m^T q''* for each row of q, qd, qdd (N, n)."""
     rows = list(robot.task_rows(task))
     m = len(rows)
-    d, vqd, vqdd = np.empty(len(q)), np.empty(len(q)), np.empty(len(q))
-    V0 = task_svd(jacobian(robot, q[0])[rows]).Vt[:m].T if len(q) else None
-    for k, (qk, qdk, qddk) in enumerate(zip(q, qd, qdd)):
-        J = jacobian(robot, qk)[rows]
-        svd = task_svd(J)
-        v = svd.Vt[m - 1]
-        d[k] = np.sign(np.linalg.det(J @ V0)) * svd.sigma_min
-        vqd[k], vqdd[k] = v @ qdk, v @ qddk
-    return SingularHistory(d, vqd, vqdd)
+    if not len(q):
+        return SingularHistory(np.empty(0), np.empty(0), np.empty(0))
+    J = np.array([jacobian(robot, qk)[rows] for qk in q]).reshape(len(q), m, robot.n)
+    svd = task_svd(J)  # of all rows at once: numpy's calls cost more than their work on one 6 x 6 matrix
+    v = svd.Vt[:, m - 1]
+    V0 = svd.Vt[0, :m].T  # d's sign: det(J V0) changes sign where sigma_min crosses 0 along the run
+    d = np.sign(np.linalg.det(J @ V0)) * svd.s[:, -1]
+    return SingularHistory(d, np.einsum("kj,kj->k", v, qd), np.einsum("kj,kj->k", v, qdd))
 
 
 @dataclass(frozen=True)

@@ -12,20 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import joint_axes, link_frames
+from .kinematics import cross as _cross, joint_axes, link_frames
 from .robot import Robot
-
-
-_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 class StateDiverged(ArithmeticError):
     """The state of a simulated plant is no longer finite: it diverged (an unstable torque input or loop)."""
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b over the last axis, broadcasting (np.cross has a large per-call overhead at this size)."""
-    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
 
 
 def _newton_euler(robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, a0: np.ndarray) -> np.ndarray:

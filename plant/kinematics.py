@@ -12,6 +12,17 @@ import numpy as np
 
 from .robot import Robot
 
+_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis, broadcasting: the numbers of np.cross without its large per-call overhead.
+
+    Its result is stored in Fortran order, np.cross's in C order: a matrix product over it may round
+    differently, which is why jdot_qd keeps np.cross.
+    """
+    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+
 
 def dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
     """Homogeneous transform of one standard-DH row."""
@@ -67,7 +78,7 @@ def _axes_and_origins(robot: Robot, q: np.ndarray):
 def jacobian(robot: Robot, q: np.ndarray) -> np.ndarray:
     """Geometric Jacobian (6, n) of the tool point in the base frame: column i = [z × (p − o); z]."""
     z, o, p = _axes_and_origins(robot, q)
-    return np.vstack([np.cross(z, p - o).T, z.T])
+    return np.vstack([cross(z, p - o).T, z.T])
 
 
 def jdot_qd(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:

@@ -129,3 +129,12 @@ def test_standard_equivalent_of_a_modified_chain(robot, q, qd):
     np.testing.assert_allclose(gravity_torque(std, q), gravity_torque(robot, q), atol=1e-13)
     np.testing.assert_allclose(rnea(std, q, qd, qd), rnea(robot, q, qd, qd), atol=1e-13)
     assert standard_equivalent(PUMA)[0] is PUMA
+
+
+@pytest.mark.parametrize("shape_a,shape_b", [((3,), (3,)), ((6, 3), (6, 3)), ((6, 3), (3,)), ((4, 6, 3), (4, 1, 3))])
+def test_cross_is_numpys(shape_a, shape_b):
+    from plant.kinematics import cross
+
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=shape_a) * 1e3, rng.normal(size=shape_b)
+    np.testing.assert_array_equal(cross(a, b), np.cross(a, b))

@@ -436,3 +436,14 @@ def test_lm_damping_keeps_rounding_from_becoming_a_self_motion():
     assert np.linalg.norm(reference_rate(svd, np.zeros(6), x_fb, 0.0, mu2)) <= bound  # ~1e-6 rad/s
     unfloored = reference_rate(svd, np.zeros(6), x_fb, 0.0, 0.1 * eps @ eps)
     assert np.linalg.norm(unfloored) > 100.0 * bound
+
+
+def test_task_svd_of_a_stack_is_the_svd_of_each_matrix():
+    rng = np.random.default_rng(7)
+    J = np.stack([random_case(rng, 3, 6)[0] for _ in range(5)])
+    stacked = task_svd(J)
+    for k in range(len(J)):
+        one = task_svd(J[k])
+        for a, b in zip(stacked, one):
+            np.testing.assert_array_equal(a[k], b)
+        np.testing.assert_allclose(one.U @ np.diag(one.s) @ one.Vt[:3], J[k], atol=1e-14)
