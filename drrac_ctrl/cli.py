@@ -311,14 +311,13 @@ def _csv_targets(csv: Path | None, schemes: list[str]) -> dict[str, Path]:
     return {s: csv.with_name(f"{csv.stem}-{s}{csv.suffix or '.csv'}") for s in schemes}
 
 
-def _check_run_memory(scenario, schemes: list[str], args, controller: str, plant: str | None) -> None:
+def _check_run_memory(scenario, schemes: list[str], args, plant: str | None) -> None:
     """Refuse a run whose results would not fit in memory: the finished runs are kept for the summary and
     the plot, and the run in progress holds its table twice at its end."""
     from .results import check_memory
     from .scenario import run_result_bytes, run_steps
 
-    per_run = run_result_bytes(scenario, controller=controller, plant=plant, stop_time=args.stop_time,
-                               fmu_dir=args.fmu_dir, fmi=args.fmi)
+    per_run = run_result_bytes(scenario, plant=plant, stop_time=args.stop_time)
     stop = scenario.end_time(args.stop_time)
     rows = run_steps(stop, scenario.Ts) + 1
     n = len(schemes)
@@ -351,7 +350,7 @@ def _cmd_run(args) -> int:
         _check_output(args.plot / f"{scenario.name}.png", "--plot", folder=False)
     if args.fmu_dir is not None and "fmu" in (controller, plant or scenario.default_plant()):
         _check_output(args.fmu_dir, "--fmu-dir", folder=True)
-    _check_run_memory(scenario, schemes, args, controller, plant)
+    _check_run_memory(scenario, schemes, args, plant)
 
     runs, interrupted = [], None
     for scheme in schemes:

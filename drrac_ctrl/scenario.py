@@ -494,12 +494,14 @@ def _limits(scenario: Scenario) -> dict[str, float]:
     return {"plant.qd": scenario.max_joint_speed}
 
 
-def run_result_bytes(scenario: Scenario, *, controller: str = "fmu", plant: str | None = None,
-                     stop_time: float | None = None, fmu_dir: str | Path | None = None, fmi: int = 2) -> int:
-    """Bytes of the result of one :func:`run_scenario` (:meth:`~drrac_ctrl.master.Master.result_bytes`)."""
+def run_result_bytes(scenario: Scenario, *, plant: str | None = None, stop_time: float | None = None) -> int:
+    """Bytes of the result of one :func:`run_scenario` (:meth:`~drrac_ctrl.master.Master.result_bytes`), with
+    either controller. Counted on the reference parts, which declare the FMUs' variables from the same
+    interface tables (:mod:`drrac_ctrl.interface`), so that no FMU is looked up or extracted for it."""
+    plant = scenario.default_plant() if plant is None else plant
     with warnings.catch_warnings():  # about the gains: the run itself warns
         warnings.simplefilter("ignore")
-        m = build_master(scenario, scenario.schemes[0], controller=controller, plant=plant, fmu_dir=fmu_dir,
-                         fmi=fmi)
+        m = build_master(scenario, scenario.schemes[0], controller="reference",
+                         plant="ideal" if plant == "ideal" else "reference")
     with m:
         return m.result_bytes(scenario.end_time(stop_time), scenario.Ts, limits=_limits(scenario))
