@@ -7,7 +7,8 @@ Run from the project folder. Cases, each timed in every repeat (see benchmarks/R
 - one controller sample (DRRAC; position task from the start of puma-exp2, pose task from puma-exp3):
   numpy ``SampledController.sample`` (baseline) against the controller FMU: set the inputs, ``doStep``
   at a sample instant, get the outputs, once through FMPy's ``FMU2Slave.setReal/doStep/getReal`` and
-  once through ``fmi2SetReal/fmi2DoStep/fmi2GetReal`` on C arrays prepared once (as the master calls);
+  once through the calls the master binds once per run (``FMUComponent.bind``, ``bind_step``: the FMU's
+  ``fmi2SetReal/fmi2DoStep/fmi2GetReal`` as bare ctypes calls on C arrays prepared once);
 - one plant communication step of Ts = 3 ms: ``plant.simulate.rk4_step`` (baseline) against the plant FMU;
 - the same controller round trip when the step computes nothing (a step between samples, outputs
   held): the floor of what a master written in Python can reach per component and step.
@@ -51,6 +52,7 @@ class RoundTrip:
         self.inp.values[:] = values
         self.in_vrs, self.in_values = [int(vr) for vr in self.inp.vrs], [float(x) for x in values]
         self.out_vrs = [int(vr) for vr in self.out.vrs]
+        self.write, self.step, self.read = comp.bind(self.inp, True), comp.bind_step(), comp.bind(self.out, False)
 
     def fmpy_api(self) -> None:
         """FMU2Slave.setReal/doStep/getReal: Python lists, turned into C arrays in every call."""
@@ -59,11 +61,9 @@ class RoundTrip:
         self.fmu.getReal(self.out_vrs)
 
     def prepared(self) -> None:
-        """fmi2SetReal/fmi2DoStep/fmi2GetReal on C arrays prepared once (the calls the master makes)."""
-        fmu, c = self.fmu, self.fmu.component
-        fmu.fmi2SetReal(c, self.inp.c_vrs, len(self.inp), self.inp.c_values)
-        fmu.fmi2DoStep(c, next(self.k) * self.h, self.h, 1)
-        fmu.fmi2GetReal(c, self.out.c_vrs, len(self.out), self.out.c_values)
+        """The bound calls (the master's), their statuses checked as the master checks them."""
+        if self.write() or self.step(next(self.k) * self.h, self.h) or self.read():
+            raise RuntimeError("an FMU call failed")
 
     def output(self, name: str) -> np.ndarray:
         """The last values of output array ``name``."""
@@ -156,16 +156,17 @@ def run(opts: Options) -> Result:
         s.add("numpy SampledController.sample (baseline)", t[f"{task} numpy"])
         s.add("controller FMU, fmpy setReal/doStep/getReal", t[f"{task} fmpy"],
               speedup(t[f"{task} fmpy"], t[f"{task} numpy"], "numpy"))
-        s.add("controller FMU, prepared C arrays", t[f"{task} prepared"],
+        s.add("controller FMU, the master's bound ctypes calls", t[f"{task} prepared"],
               speedup(t[f"{task} prepared"], t[f"{task} numpy"], "numpy"))
         result.sections.append(s)
     s = Section(f"Plant communication step, PUMA 560, {plant_step}", "us/step")
     s.add("numpy rk4_step (baseline)", t["plant numpy"])
     s.add("plant FMU, fmpy setReal/doStep/getReal", t["plant fmpy"], speedup(t["plant fmpy"], t["plant numpy"], "numpy"))
-    s.add("plant FMU, prepared C arrays", t["plant prepared"], speedup(t["plant prepared"], t["plant numpy"], "numpy"))
+    s.add("plant FMU, the master's bound ctypes calls", t["plant prepared"],
+          speedup(t["plant prepared"], t["plant numpy"], "numpy"))
     result.sections.append(s)
     s = Section("Controller round trip computing nothing (step between samples, outputs held)", "us/call")
-    for style, label in (("fmpy", "fmpy setReal/doStep/getReal"), ("prepared", "prepared C arrays")):
+    for style, label in (("fmpy", "fmpy setReal/doStep/getReal"), ("prepared", "the master's bound ctypes calls")):
         s.add(label, t[f"held {style}"], speedup(t[f"held {style}"], t[f"position {style}"], "its position sample"))
     for task in TASKS:
         sample, floor = np.median(t[f"{task} prepared"]) * 1e6, np.median(t["held prepared"]) * 1e6

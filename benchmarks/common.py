@@ -64,14 +64,31 @@ def print_environment(opts: Options) -> None:
           "times: median [min .. max] over the repeats")
 
 
-def _seconds_per_call(fn: Callable[[], Any], number: int) -> float:
+@dataclass(frozen=True)
+class Fresh:
+    """A case whose every call needs a set-up of its own, not timed: ``prepare()`` returns the callable to
+    time; its ``close()``, if it has one, runs after the call, not timed either."""
+
+    prepare: Callable[[], Callable[[], Any]]
+
+
+def _seconds_per_call(fn: Callable[[], Any] | Fresh, number: int) -> float:
+    if isinstance(fn, Fresh):
+        total = 0.0
+        for _ in range(number):
+            call = fn.prepare()
+            t0 = time.perf_counter()
+            call()
+            total += time.perf_counter() - t0
+            getattr(call, "close", lambda: None)()
+        return total / number
     t0 = time.perf_counter()
     for _ in range(number):
         fn()
     return (time.perf_counter() - t0) / number
 
 
-def measure(cases: Mapping[str, Callable[[], Any]], repeat: int, block: float) -> dict[str, np.ndarray]:
+def measure(cases: Mapping[str, Callable[[], Any] | Fresh], repeat: int, block: float) -> dict[str, np.ndarray]:
     """Seconds per call of each case, one value per repeat.
 
     Each case is called ``number`` times per repeat, with ``number`` chosen from a first (warm-up) call so
@@ -113,10 +130,12 @@ class Row:
 
 @dataclass
 class Section:
-    """A group of rows measured in one interleaved run, with the unit they are reported in and notes."""
+    """A group of rows measured in one interleaved run, with the unit they are reported in (``scale``: the
+    unit in seconds, inverted) and notes."""
 
     title: str
     unit: str = "us"
+    scale: float = 1e6
     rows: list[Row] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
@@ -139,7 +158,7 @@ def print_result(result: Result) -> None:
     for s in result.sections:
         print(f"\n{s.title}: {s.unit}")
         for r in s.rows:
-            print(f"  {r.label:<50} {spread(r.per_call * 1e6, '8.2f')} {s.unit}  {r.ratio}".rstrip())
+            print(f"  {r.label:<50} {spread(r.per_call * s.scale, '8.2f')} {s.unit}  {r.ratio}".rstrip())
         for note in s.notes:
             print(f"  => {note}")
 
@@ -149,13 +168,13 @@ def print_table(results: list[Result]) -> None:
     for result in results:
         for line in result.checks:
             print(f"check: {line}")
-    print("\n| case | time [us], median [min .. max] | ratio, median [min .. max] of the per-repeat ratios |")
+    print("\n| case | time, median [min .. max] | ratio, median [min .. max] of the per-repeat ratios |")
     print("|---|---|---|")
     for result in results:
         for s in result.sections:
             print(f"| **{s.title}** ({s.unit}) | | |")
             for r in s.rows:
-                print(f"| {r.label} | {spread(r.per_call * 1e6, '.2f')} | {r.ratio} |")
+                print(f"| {r.label} | {spread(r.per_call * s.scale, '.2f')} | {r.ratio} |")
     notes = [note for result in results for s in result.sections for note in s.notes]
     if notes:
         print()
