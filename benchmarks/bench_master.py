@@ -276,10 +276,10 @@ def run(opts: Options) -> Result:
                         ("full", "master, FMUs, scenario recording and limit"),
                         ("reference", "master, numpy reference parts, scenario recording")):
         s.add(label, per_step[case], ratio(per_step[case], per_step["c"], "C loop"))
-    for case, what in (("master", "recording plant.q"), ("full", "with the scenario's recording and limit")):
+    for case, what in (("master", "recording plant.q"), ("full", "with drrac run's recording and limit")):
         extra = per_step[case] - per_step["c"]
-        s.notes.append(f"the master, {what}, costs {np.median(extra) * 1e6:.1f} us per step "
-                       f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the FMU calls (the C loop)")
+        s.notes.append(f"the master {what} costs {np.median(extra) * 1e6:.1f} us per step "
+                       f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the C loop")
     result.sections.append(s)
 
     s = Section(f"README example (Scripting a co-simulation) run to {stop:g} s: PUMA 560, DRRAC, position task, "
@@ -292,6 +292,9 @@ def run(opts: Options) -> Result:
     for case, label in (("readme gs", "Master.run, Gauss-Seidel"), ("readme jacobi", "Master.run, Jacobi, iterated"),
                         ("readme c", "C loop over the master's FMU instances")):
         s.add(label, t[case], "" if case == base else ratio(t[case], t[base], base_name))
+    extra = (t["readme gs"] - t["readme c"]) / round(stop / Ts)
+    s.notes.append(f"over the {stop:g} s run, Master.run (Gauss-Seidel) costs {np.median(extra) * 1e6:.1f} us per step "
+                   f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the C loop")
     rtf = stop / t["readme gs"]
     s.notes.append(f"Master.run (Gauss-Seidel) runs the {stop:g} s loop {np.median(rtf):.0f} times faster than real "
                    f"time [{rtf.min():.0f} .. {rtf.max():.0f}]")
