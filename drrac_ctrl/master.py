@@ -42,8 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from .components import (BOOLEAN, ENUMERATION, INTEGER, REAL, Component, ComponentError, FMUComponent, Port,
-                         Variable, base_names, expand)
+from .components import (BOOLEAN, ENUMERATION, INTEGER, REAL, Component, ComponentError, FMUComponent, FMUPool,
+                         Port, Variable, base_names, expand)
 from .results import ResultTooLarge, check_memory, size_text
 
 ORDERINGS: tuple[str, ...] = ("gauss-seidel", "jacobi")
@@ -355,14 +355,15 @@ class Master:
         return component
 
     def add_fmu(self, name: str, path: str | Path, *, sampled: bool | None = None,
-                debug_logging: bool = False) -> FMUComponent:
+                debug_logging: bool = False, pool: FMUPool | None = None) -> FMUComponent:
         """Load an FMI 2.0 or FMI 3.0 co-simulation FMU as instance ``name``.
 
         ``sampled`` (see :mod:`drrac_ctrl.components`): None takes it from the FMU's vendor annotation.
+        ``pool``: take the extraction and an instance from an :class:`~drrac_ctrl.components.FMUPool`.
         """
         if name in self._components:
             raise ValueError(f"an instance named {name!r} already exists; give each component its own name")
-        comp = FMUComponent(name, path, sampled=sampled, debug_logging=debug_logging)
+        comp = FMUComponent(name, path, sampled=sampled, debug_logging=debug_logging, pool=pool)
         self.add(comp)
         return comp
 

@@ -58,7 +58,7 @@ from plant.parameters import declared
 from plant.robot import Robot, load_robot
 from plant.simulate import PlantOptions
 
-from .components import IdealPlant, ReferenceController, ReferencePlant, SetpointSource
+from .components import FMUPool, IdealPlant, ReferenceController, ReferencePlant, SetpointSource
 from .controller import ControllerParams, check_controller_gains, sample_tolerance
 from .interface import has_orientation, position_size
 from .laws import SCHEMES
@@ -390,12 +390,14 @@ def build_master(
     fmu_dir: str | Path | None = None,
     robot: Robot | None = None,
     fmi: int = 2,
+    fmu_pool: FMUPool | None = None,
 ) -> Master:
     """The co-simulation of ``scenario`` with ``scheme``.
 
     ``controller`` is "fmu" or "reference"; ``plant`` is "fmu", "reference" (the numpy plant, eq. 3) or
     "ideal" (q'' = q''*, eq. 5), by default the scenario's (:meth:`Scenario.default_plant`). ``fmi``: the
-    FMI version of the FMUs, 2 or 3.
+    FMI version of the FMUs, 2 or 3. With ``fmu_pool`` the FMUs are the pool's (its ``paths``), extracted
+    once and their instances reused.
     """
     plant = scenario.default_plant() if plant is None else plant
     if controller not in CONTROLLERS:
@@ -405,18 +407,18 @@ def build_master(
     robot = robot or scenario.robot
     q0, qd0 = scenario.initial_state(robot)
     schedule = scenario.schedule(q0, robot)
-    paths = fmu_paths(robot, fmu_dir, fmi) if "fmu" in (controller, plant) else {}
+    paths = (fmu_pool.paths if fmu_pool else fmu_paths(robot, fmu_dir, fmi)) if "fmu" in (controller, plant) else {}
     m = Master()
     if not schedule.is_constant:
         m.add(SetpointSource("setpoint", schedule, robot))
     if controller == "fmu":
         # The reference controller checks its gains when it is built; the FMU does not, so check here.
         check_controller_gains(robot, ControllerParams(scheme=scheme, **scenario.controller))
-        m.add_fmu("controller", paths["controller"])
+        m.add_fmu("controller", paths["controller"], pool=fmu_pool)
     else:
         m.add(ReferenceController("controller", robot))
     if plant == "fmu":
-        m.add_fmu("plant", paths["plant"])
+        m.add_fmu("plant", paths["plant"], pool=fmu_pool)
     elif plant == "reference":
         m.add(ReferencePlant("plant", robot))
     else:
@@ -469,17 +471,19 @@ def run_scenario(
     fmu_dir: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     fmi: int = 2,
+    fmu_pool: FMUPool | None = None,
 ) -> RunResult:
     """Run ``scenario`` with ``scheme`` ("DARAC", "DRRAC", "RAC"); a diverging run ends early with ``stopped`` set.
 
-    ``controller``, ``plant``, ``fmi``: see :func:`build_master`. Ctrl-C raises
+    ``controller``, ``plant``, ``fmi``, ``fmu_pool``: see :func:`build_master`. Ctrl-C raises
     :class:`~drrac_ctrl.master.SimulationInterrupted`, which holds the rows computed until then.
     """
     scheme = scheme.upper()
     plant = scenario.default_plant() if plant is None else plant
     stop = scenario.end_time(stop_time)
     t0 = time.perf_counter()
-    with build_master(scenario, scheme, controller=controller, plant=plant, fmu_dir=fmu_dir, fmi=fmi) as m:
+    with build_master(scenario, scheme, controller=controller, plant=plant, fmu_dir=fmu_dir, fmi=fmi,
+                      fmu_pool=fmu_pool) as m:
         try:
             result = m.run(stop, scenario.Ts, ordering=ordering, progress=progress, limits=_limits(scenario))
             stopped = None

@@ -18,11 +18,12 @@ import collections
 import ctypes
 import os
 import shutil
+import threading
 import zipfile
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -211,22 +212,87 @@ def _holds_samples(path: Path) -> bool:
 
 
 _TYPES = {"Real": REAL, "Float64": REAL, INTEGER: INTEGER, BOOLEAN: BOOLEAN, ENUMERATION: ENUMERATION}
+_Instance = tuple  # (FMU2Slave or FMU3Slave, its log, its FMI 2.0 callbacks or None): what a pool keeps
+
+
+class FMUPool:
+    """FMUs extracted once and their instances kept from one run to the next (many runs in one process).
+
+    A component made with a pool (``FMUComponent(..., pool=pool)``) reads its FMU's description from the
+    pool's one extraction and, when a run starts, takes an idle instance of that FMU and instance name if
+    there is one: at the end of each run the instance was terminated and reset (fmi2Reset, fmi3Reset: back
+    to the instantiated state, every variable at its start value) instead of freed. An instance that refuses
+    to terminate or reset is freed. ``paths`` names the FMUs of one robot ({"controller": path, "plant":
+    path}) for :func:`~drrac_ctrl.scenario.build_master`. :meth:`close` frees the idle instances and the
+    extractions.
+    """
+
+    def __init__(self, paths: Mapping[str, str | Path] | None = None):
+        self.paths = {role: Path(p) for role, p in (paths or {}).items()}
+        self.instantiations = 0  # instances created for the pool's components
+        self._extracted: dict[Path, tuple[bool, object, str]] = {}  # FMU -> (sampled, description, folder)
+        self._idle: dict[tuple, list[_Instance]] = {}
+        self._lock = threading.Lock()
+        self._closed = False
+
+    def extracted(self, path: Path) -> tuple[bool, object, str]:
+        """(holds samples, model description, extraction folder) of an FMU file, extracted on first use."""
+        key = path.resolve()
+        with self._lock:
+            if key not in self._extracted:
+                self._extracted[key] = (_holds_samples(path), read_model_description(str(path), validate=False),
+                                        extract(str(path)))
+            return self._extracted[key]
+
+    def take(self, key: tuple) -> _Instance | None:
+        with self._lock:
+            idle = self._idle.get(key)
+            return idle.pop() if idle else None
+
+    def give(self, key: tuple, instance: _Instance) -> bool:
+        """Keep a terminated instance for the next run after resetting it; False if it was not kept."""
+        try:
+            instance[0].reset()
+        except Exception:  # refused (an instance in the error state): the caller frees it
+            return False
+        with self._lock:
+            if self._closed:
+                return False
+            self._idle.setdefault(key, []).append(instance)
+        return True
+
+    def close(self) -> None:
+        with self._lock:
+            self._closed = True
+            idle, self._idle = self._idle, {}
+            folders, self._extracted = [e[2] for e in self._extracted.values()], {}
+        for instances in idle.values():
+            for fmu, log, _ in instances:
+                fmu.freeInstance()
+                _LOGS.pop(id(log), None)
+        for folder in folders:
+            shutil.rmtree(folder, ignore_errors=True)
 
 
 class FMUComponent(Component):
     """An FMI 2.0 or 3.0 co-simulation FMU instance, driven through FMPy's low-level FMU2Slave or FMU3Slave.
 
-    The FMU is extracted once; each run loads and instantiates it afresh. FMU log messages are captured
-    through the logger callback (the last ``log_lines`` of them) and reported with any error.
+    The FMU is extracted once; each run loads and instantiates it afresh, unless the component comes
+    from an :class:`FMUPool`, which keeps extraction and instances over many runs. FMU log messages are
+    captured through the logger callback (the last ``log_lines`` of them) and reported with any error.
     """
 
     def __init__(self, name: str, path: str | Path, *, sampled: bool | None = None, debug_logging: bool = False,
-                 log_lines: int = 50):
-        self.name, self.path, self.debug_logging = name, Path(path), debug_logging
+                 log_lines: int = 50, pool: FMUPool | None = None):
+        self.name, self.path, self.debug_logging, self.pool = name, Path(path), debug_logging, pool
         if not self.path.is_file():
             raise FileNotFoundError(f"FMU file {self.path} does not exist (build it with `drrac build`)")
-        self.sampled = _holds_samples(self.path) if sampled is None else sampled
-        self.md = read_model_description(str(self.path), validate=False)
+        if pool is None:
+            held = _holds_samples(self.path) if sampled is None else None
+            self.md, unzipdir = read_model_description(str(self.path), validate=False), None
+        else:
+            held, self.md, unzipdir = pool.extracted(self.path)
+        self.sampled = held if sampled is None else sampled
         self.fmi = {"2.0": 2, "3.0": 3}.get(self.md.fmiVersion)
         if self.fmi is None or self.md.coSimulation is None:
             raise ValueError(f"{self.path} is not an FMI 2.0 or 3.0 co-simulation FMU (FMI version "
@@ -243,7 +309,7 @@ class FMUComponent(Component):
                 v.name, kind, v.causality, int(v.valueReference), _parse_start(kind, v.start), items,
                 v.description or "", unit, v.variability or "",
             )
-        self.unzipdir: str | None = extract(str(self.path))
+        self.unzipdir: str | None = unzipdir or extract(str(self.path))
         self.log: collections.deque[str] = collections.deque(maxlen=log_lines)
         self.fmu = None
         self._time: float | None = None
@@ -269,8 +335,25 @@ class FMUComponent(Component):
     def instantiate(self, start_time: float) -> None:
         if self.unzipdir is None:
             raise ComponentError(f"{self.describe()} was closed")
-        self.log.clear()
         self._time = self._start_time = start_time
+        reused = self.pool.take(self._pool_key) if self.pool is not None else None
+        if reused is not None:
+            self.fmu, self.log, self._callbacks = reused
+            self.log.clear()
+        else:
+            self._instantiate()
+        if self.fmi == 2:
+            self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, None)
+
+    @property
+    def _pool_key(self) -> tuple:
+        return self.path.resolve(), self.name, self.debug_logging
+
+    def _instantiate(self) -> None:
+        if self.pool is not None:  # a log of its own: the one of an instance given back stays with that instance
+            self.log = collections.deque(maxlen=self.log.maxlen)
+        self.log.clear()
+        self._callbacks = None
         args = dict(guid=self.md.guid, unzipDirectory=self.unzipdir,
                     modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
         self.fmu = FMU2Slave(**args) if self.fmi == 2 else FMU3Slave(**args)
@@ -294,8 +377,8 @@ class FMUComponent(Component):
             lines = "\n".join(f"  {line}" for line in self.log) or "  (the FMU logged nothing)"
             raise ComponentError(f"FMU instance {self.name!r} ({self.path.name}): {call} returned NULL\n"
                                  f"FMU log:\n{lines}")
-        if self.fmi == 2:
-            self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, None)
+        if self.pool is not None:
+            self.pool.instantiations += 1
 
     def read(self, port: Port) -> None:
         self._transfer(port, write=False)
@@ -340,6 +423,9 @@ class FMUComponent(Component):
         fmu, self.fmu = self.fmu, None
         try:
             fmu.terminate()
+            if self.pool is not None and self.pool.give(self._pool_key, (fmu, self.log, self._callbacks)):
+                self.log = collections.deque(maxlen=self.log.maxlen)  # the pooled instance keeps its log
+                return
         except Exception:  # an instance in the error state may refuse to terminate; freeing it is still right
             pass
         fmu.freeInstance()
@@ -348,7 +434,8 @@ class FMUComponent(Component):
         self.terminate()
         _LOGS.pop(id(self.log), None)
         if self.unzipdir is not None:
-            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            if self.pool is None:  # a pool's extraction is the pool's to remove
+                shutil.rmtree(self.unzipdir, ignore_errors=True)
             self.unzipdir = None
 
     def __del__(self) -> None:
