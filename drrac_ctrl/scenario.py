@@ -349,6 +349,11 @@ def scenario_names() -> list[str]:
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a shipped scenario by name (``drrac list``) or a scenario file by path."""
+    return parse_scenario(*scenario_data(name_or_path))
+
+
+def scenario_data(name_or_path: str | Path) -> tuple[dict, str]:
+    """The TOML table of a shipped scenario (by name) or of a scenario file (by path), and where it came from."""
     p = Path(name_or_path)
     if p.suffix == ".toml":
         if not p.is_file():
@@ -368,7 +373,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{source}: not valid TOML: {e}") from None
-    return parse_scenario(data, source)
+    return data, source
 
 
 def fmu_paths(robot: Robot, fmu_dir: str | Path | None = None, fmi: int = 2) -> dict[str, Path]:

@@ -13,7 +13,9 @@ Definitions (all evaluated at the samples t_k of a recorded run):
   t_k whose d has the other sign than at t_{k-1} (the arm went through it between two samples);
 * a *pass* through it is a change of side with hysteresis: d goes from above +threshold to below
   -threshold or back (the fluctuation of Fig. 1: B -> C -> B);
-* travel of a joint: its path length, the integral of |q'| dt (trapezoidal).
+* travel of a joint: its path length, the integral of |q'| dt (trapezoidal);
+* time to 1 cm: the first t_k from which on the position error stays below :data:`SETTLE_ERROR` = 1 cm to
+  the end of the run (none when the run ends 1 cm or more from the target).
 """
 from __future__ import annotations
 
@@ -27,6 +29,8 @@ from plant.robot import Robot
 
 from .laws import task_svd
 from .results import columns
+
+SETTLE_ERROR = 0.01  # m: the position error of the time to 1 cm
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,7 @@ class Summary:
     final_speeds: np.ndarray  # |q'| of each joint at the end [rad/s]
     travel: np.ndarray  # path length of each joint [rad]
     net: np.ndarray  # q(end) - q(0) of each joint [rad]
+    t_1cm: float | None = None  # s, from when on the position error stays below SETTLE_ERROR (None: it does not)
 
 
 def summarize(result: np.ndarray, robot: Robot, task: str, scheme: str, threshold: float,
@@ -88,12 +93,15 @@ def summarize(result: np.ndarray, robot: Robot, task: str, scheme: str, threshol
     speeds = np.abs(qd)
     travel = np.sum(0.5 * (speeds[1:] + speeds[:-1]) * np.diff(t)[:, None], axis=0) if len(t) > 1 else np.zeros(robot.n)
     pose = any(r >= 3 for r in robot.task_rows(task))
+    far = np.flatnonzero(~(result["controller.pos_err"] < SETTLE_ERROR))
+    settled = 0 if not far.size else far[-1] + 1  # the first row of the final stretch below SETTLE_ERROR
     return Summary(
         scheme=scheme, t_end=float(t[-1]), stopped=stopped,
         t_singular=float(t[hits[0]]) if hits.size else None, passes=int(passes),
         final_pos_err=float(result["controller.pos_err"][-1]),
         final_ori_err=float(result["controller.ori_err"][-1]) if pose else None,
         final_speeds=speeds[-1].copy(), travel=travel, net=q[-1] - q[0],
+        t_1cm=float(t[settled]) if settled < len(t) else None,
     )
 
 
