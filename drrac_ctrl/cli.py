@@ -22,6 +22,7 @@ examples:
   drrac export-ssp puma-exp2 exp2.ssp           SSP 1.0 archive: both FMUs, connections, parameters
   drrac gains puma-exp1                         the sampled loop of a scenario's gains, with and without delay
   drrac gains --wn 20 --ts 0.005                a critically damped design kp = wn^2, kd = 2 wn
+  drrac sweep two-link-random --out results/r   200 random targets x every scheme on a local dask cluster
 """
 
 # Exit statuses (README.md, `drrac run --help`). 2 is argparse's for a malformed command line.
@@ -35,6 +36,22 @@ exit status:
        the other schemes still run, and the summary says which run stopped, when and why
   {EXIT_INTERRUPTED}  interrupted (Ctrl-C): the runs that finished are summarised, written and plotted; the
        one in progress is written to its CSV (--csv) up to where it was interrupted
+"""
+
+EXIT_RUN_ERRORS = 4  # drrac sweep: some runs raised
+SWEEP_EPILOG = f"""\
+sweep file (TOML; README.md, Sweeps, and drrac_ctrl/sweeps/spec.py give every key):
+  scenario = "two-link-outside"   schemes = [...]   samples = 200   seed = 1
+  [set]     controller.v_max = 0.1                              (every run)
+  [grid]    plant.friction = [true, false]                      (every combination)
+  [random]  setpoint.target = {{region = ["inside", "on", "beyond"]}}   controller.kp_pos = {{uniform = [50, 150]}}
+
+exit status:
+  {EXIT_OK}    every run has its row without an error (a run that stopped early, diverged, is a result too)
+  {EXIT_ERROR}    an error (the message says what to fix)
+  {EXIT_USAGE}    a malformed command line
+  {EXIT_RUN_ERRORS}    some runs raised an error: the column error of their rows says why
+  {EXIT_INTERRUPTED}  interrupted (Ctrl-C): the finished runs are in DIR/results.csv; --resume goes on
 """
 
 
@@ -169,7 +186,29 @@ def build_parser() -> argparse.ArgumentParser:
                        help="natural frequency [rad/s] of the critically damped design kp = wn^2, kd = 2 wn")
     gains.add_argument("--ts", type=_positive, default=None, metavar="TS",
                        help="sampling period in s (default: the scenario's, else 0.003)")
+    _add_sweep_parser(sub)
     return parser
+
+
+def _add_sweep_parser(sub) -> None:
+    sweep = sub.add_parser(
+        "sweep", help="run many variations of a scenario on a dask cluster into one table",
+        description="Run a sweep file's runs (a base scenario with grids and seeded random draws of targets, "
+                    "starts, controller parameters and plant switches, times each scheme) as co-simulations on "
+                    "dask.distributed: a local cluster of one worker process per core, or an existing cluster. "
+                    "Writes DIR/results.csv (as runs finish) and DIR/results.parquet, one row per run with its "
+                    "parameters and metrics; prints the median and percentiles of the metrics per scheme "
+                    "(DIR/summary.md) and plots them (DIR/*.png).",
+        epilog=SWEEP_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_argument("spec", metavar="SPEC", help="sweep name (shipped: two-link-random) or a .toml file")
+    sweep.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="worker processes of the local cluster (default: one per core)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on the existing cluster whose scheduler is at ADDRESS (tcp://HOST:PORT)")
+    sweep.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: results/NAME)")
+    sweep.add_argument("--resume", action="store_true",
+                       help="go on with the sweep in DIR: run only what is not in its table")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress on stderr")
 
 
 def _gain_sets(args) -> list[tuple[str, float, float, float]]:
@@ -441,6 +480,11 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_build(args)
         if args.command == "gains":
             return _cmd_gains(args)
+        if args.command == "sweep":
+            from .sweeps.command import sweep_command
+
+            return sweep_command(args.spec, workers=args.workers, scheduler=args.scheduler, out=args.out,
+                                 resume=args.resume, progress=not args.no_progress)
         return _cmd_export_ssp(args)
     except BrokenPipeError:  # the reader went away (`drrac run ... | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the exit flush does not fail too
