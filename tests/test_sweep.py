@@ -52,7 +52,7 @@ def _close(a, b) -> bool:  # equal, both missing, or both NaN
 def cluster():
     """An existing cluster (2 worker processes) whose workers have neither an FMU cache nor a compiler."""
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None,
+                                  dashboard_address=":0",
                                   env={"DRRAC_FMU_CACHE": "/dev/null/no-cache", "CC": "false"}) as c:
         yield c.scheduler_address
 

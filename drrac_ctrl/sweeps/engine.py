@@ -21,7 +21,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from distributed import WorkerPlugin
 
@@ -89,7 +89,8 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
             yield client
         return
     with LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address=None) as cluster, Client(cluster) as client:
+                      host="127.0.0.1", dashboard_address=":0",  # a free port: no clash with another cluster
+                      ) as cluster, Client(cluster) as client:
         yield client
 
 
@@ -151,10 +152,12 @@ class SweepOutcome:
 
 
 def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, progress: bool = True, log=None) -> SweepOutcome:
+              resume: bool = False, progress: bool = True,
+              log: Callable[[str], None] | None = None) -> SweepOutcome:
     """Run every run of ``sweep`` not yet in ``out``/results.csv (with ``resume``; without it the folder must
     hold no results), on a local cluster of ``workers`` processes (default: one per core) or on the cluster
-    whose scheduler is at ``scheduler`` (tcp://HOST:PORT). Writes out/results.csv and out/results.parquet."""
+    whose scheduler is at ``scheduler`` (tcp://HOST:PORT). Writes out/results.csv and out/results.parquet;
+    ``log`` takes the line saying what runs where (default: stderr)."""
     if scheduler is not None and workers is not None:
         raise SweepError("--workers sizes the local cluster; an existing cluster (--scheduler) has its own workers")
     if workers is not None and workers < 1:

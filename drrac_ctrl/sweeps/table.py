@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 import os
 import socket
 import time
@@ -237,8 +236,3 @@ def _typed(value: Any, kind: str) -> Any:
     if value is not None and kind == FLOAT:
         return float(value)
     return value
-
-
-def finite(values: Iterable[Any]) -> np.ndarray:
-    """The finite numbers among values (None, NaN, inf left out)."""
-    return np.array([float(v) for v in values if v is not None and math.isfinite(float(v))])

@@ -1,0 +1,120 @@
+"""Throughput of drrac sweep: runs per second in one process and on dask workers.
+
+    python -m benchmarks.bench_sweep [--samples S] [--repeat R] [--workers 1,2]
+
+Run from the project folder. The runs are the first S samples of the shipped two-link-random sweep (every
+scheme, 3 s at Ts = 5 ms, ideal computed torque), the same runs for every case; each repeat times every case
+once, the cases taking turns (in an order rotated from one repeat to the next) so that they see the same load:
+
+- serial, fresh instances: run_scenario one run after the other in this process, each loading and
+  instantiating the FMU afresh (what `drrac run` does per run) - the baseline;
+- serial, pooled instances: the same with an FMUPool (what a sweep worker does per run, without dask);
+- sweep on W local workers: run_sweep on a local cluster of W worker processes started before the clock
+  starts and warmed up by one sweep, so the time is the sweep's (connecting, shipping the FMUs, the runs,
+  writing the table), not the cluster's start-up, which is reported beside it.
+
+Before timing it checks that the sweep's rows are the serial runs' metrics, exactly. Throughput is reported as
+the median [min .. max] over the repeats of runs per second, and per repeat as a ratio to the serial baseline.
+The last lines break one run down (co-simulation, summary) to say what bounds the rate.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from drrac_ctrl.components import FMUPool
+from drrac_ctrl.fmu import ensure_fmus
+from drrac_ctrl.scenario import run_scenario
+from drrac_ctrl.sweeps import load_sweep
+from drrac_ctrl.sweeps.engine import run_sweep
+from drrac_ctrl.sweeps.table import run_metrics
+
+from benchmarks.common import cpu_name, spread
+
+METRICS = ("t_end", "passes", "final_pos_err", "t_singular", "t_1cm", "max_final_speed", "stop_reason")
+
+
+def _load() -> str:
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=20, help="samples of two-link-random (x every scheme)")
+    parser.add_argument("--repeat", type=int, default=3, help="timed repeats of every case")
+    parser.add_argument("--workers", default="1,2", help="local cluster sizes, comma-separated")
+    args = parser.parse_args(argv)
+    import distributed
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # the clusters' start and close, line by line
+
+    sweep = dataclasses.replace(load_sweep("two-link-random"), samples=args.samples)
+    runs = sweep.runs()
+    sizes = [int(w) for w in args.workers.split(",")]
+    print(f"{time.strftime('%Y-%m-%d')}, {cpu_name()}, {os.cpu_count()} CPUs, load average {_load()}")
+    print(f"{len(runs)} runs ({args.samples} samples of two-link-random x {len(sweep.schemes)} schemes), "
+          f"{args.repeat} repeats, cases interleaved")
+    pool = FMUPool(ensure_fmus(sweep.robot))
+    clusters = {}
+    for w in sizes:
+        t0 = time.perf_counter()
+        clusters[w] = distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                               dashboard_address=":0", silence_logs=logging.ERROR)
+        print(f"local cluster of {w} worker(s) started in {time.perf_counter() - t0:.1f} s")
+    out = Path(tempfile.mkdtemp(prefix="drrac-bench-sweep-"))
+    count = iter(range(10**6))
+
+    def sweep_on(w: int) -> list[dict]:
+        return run_sweep(sweep, out / str(next(count)), scheduler=clusters[w].scheduler_address, progress=False,
+                         log=lambda text: None).rows
+
+    serial = [run_metrics(r.scenario, r.scheme) for r in runs]
+    for w in sizes:  # warm-up, and the check
+        rows = sweep_on(w)
+        same = all(row[k] == s.get(k) for row, s in zip(rows, serial) for k in METRICS)
+        print(f"check: the sweep on {w} worker(s) gives the serial runs' metrics exactly: {same}")
+    cases = {"serial, fresh instances": lambda: [run_metrics(r.scenario, r.scheme) for r in runs],
+             "serial, pooled instances": lambda: [run_metrics(r.scenario, r.scheme, pool) for r in runs]}
+    cases.update({f"sweep on {w} local worker(s)": (lambda w=w: sweep_on(w)) for w in sizes})
+    names = list(cases)
+    seconds: dict[str, list[float]] = {n: [] for n in names}
+    loads = []
+    for rep in range(args.repeat):
+        for name in names[rep % len(names):] + names[:rep % len(names)]:
+            t0 = time.perf_counter()
+            cases[name]()
+            seconds[name].append(time.perf_counter() - t0)
+        loads.append(os.getloadavg()[0])
+    print(f"load average (1 min) after each repeat: {', '.join(f'{x:.2f}' for x in loads)}")
+    base = np.array(seconds[names[0]])
+    print(f"\n{'case':<32} {'runs/s, median [min .. max]':<30} ratio to serial, fresh")
+    for name in names:
+        rate = len(runs) / np.array(seconds[name])
+        print(f"{name:<32} {spread(rate, '.2f'):<30} {spread(base / np.array(seconds[name]), '.2f')}")
+    sc, scheme = runs[2].scenario, runs[2].scheme  # one DRRAC run, broken down
+    t0 = time.perf_counter()
+    for _ in range(5):
+        run = run_scenario(sc, scheme, fmu_pool=pool)
+    t_run = (time.perf_counter() - t0) / 5
+    t0 = time.perf_counter()
+    for _ in range(5):
+        run.summary()
+    t_sum = (time.perf_counter() - t0) / 5
+    print(f"\none pooled run of {len(run.result)} samples: co-simulation {t_run * 1e3:.1f} ms, summary "
+          f"{t_sum * 1e3:.1f} ms (drrac_ctrl.summary: a Jacobian and an SVD per sample in numpy)")
+    for c in clusters.values():
+        c.close()
+    pool.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
