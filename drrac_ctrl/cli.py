@@ -206,6 +206,7 @@ def _add_sweep_parser(sub) -> None:
     sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="run on the existing cluster whose scheduler is at ADDRESS (tcp://HOST:PORT)")
     sweep.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: results/NAME)")
+    sweep.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default: 2)")
     sweep.add_argument("--resume", action="store_true",
                        help="go on with the sweep in DIR: run only what is not in its table")
     sweep.add_argument("--no-progress", action="store_true", help="no progress on stderr")
@@ -484,7 +485,7 @@ def main(argv: list[str] | None = None) -> int:
             from .sweeps.command import sweep_command
 
             return sweep_command(args.spec, workers=args.workers, scheduler=args.scheduler, out=args.out,
-                                 resume=args.resume, progress=not args.no_progress)
+                                 resume=args.resume, progress=not args.no_progress, fmi=args.fmi)
         return _cmd_export_ssp(args)
     except BrokenPipeError:  # the reader went away (`drrac run ... | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the exit flush does not fail too

@@ -1,4 +1,4 @@
-"""FMU instances reused across runs (FMUPool, fmi2Reset) give the runs of fresh instances, bit for bit."""
+"""FMU instances reused across runs (FMUPool: fmi2Reset, fmi3Reset) give the runs of fresh instances, bit for bit."""
 from __future__ import annotations
 
 import dataclasses
@@ -18,12 +18,13 @@ def _same(a, b) -> None:
         assert np.array_equal(a.result[name], b.result[name]), name
 
 
-def test_reused_instances_run_as_fresh_ones():
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_reused_instances_run_as_fresh_ones(fmi):
     sc = dataclasses.replace(load_scenario("two-link-outside"), stop_time=0.6)
-    pool = FMUPool(ensure_fmus(sc.robot))
+    pool = FMUPool(ensure_fmus(sc.robot, fmi))
     # RAC and DARAC stop early here with the plant FMU (a joint beyond 100 rad/s), DRRAC runs to the end
     cases = [(s, p) for p in ("fmu", "ideal") for s in ("RAC", "DARAC", "DRRAC")] * 2
-    fresh = {case: run_scenario(sc, case[0], plant=case[1]) for case in cases[:6]}
+    fresh = {case: run_scenario(sc, case[0], plant=case[1], fmi=fmi) for case in cases[:6]}
     assert fresh[("RAC", "fmu")].stopped and not fresh[("DRRAC", "fmu")].stopped
     for case in cases:
         _same(run_scenario(sc, case[0], plant=case[1], fmu_pool=pool), fresh[case])

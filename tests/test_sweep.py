@@ -99,7 +99,7 @@ def test_forty_runs_on_two_local_workers_equal_the_runs_one_by_one(tmp_path):
         assert all(_close(a[k], b[k]) and _close(a[k], c[k]) for k in metrics + ["run"])
 
 
-def test_fmus_are_shipped_and_a_failing_run_is_a_row_with_its_error(cluster, tmp_path):
+def test_fmi3_fmus_are_shipped_and_a_failing_run_is_a_row_with_its_error(cluster, tmp_path):
     def cache_here() -> str:
         from drrac_ctrl.fmu import ensure_fmus
         from plant import load_robot
@@ -114,7 +114,8 @@ def test_fmus_are_shipped_and_a_failing_run_is_a_row_with_its_error(cluster, tmp
     spec = tmp_path / "s.toml"
     spec.write_text('scenario = "two-link-outside"\nschemes = ["DRRAC"]\n[set]\nstop_time = 0.2\n'
                     "[grid]\nstart.position = [[0.0, 0.5], [0.0, 1.5], [0.5, 0.0]]\n")  # (0, 1.5) is out of reach
-    status = main(["sweep", str(spec), "--scheduler", cluster, "--out", str(tmp_path / "out"), "--no-progress"])
+    status = main(["sweep", str(spec), "--scheduler", cluster, "--out", str(tmp_path / "out"), "--no-progress",
+                   "--fmi", "3"])
     assert status == 4
     rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
     assert [r["start.position[2]"] for r in rows] == [0.5, 1.5, 0.0]

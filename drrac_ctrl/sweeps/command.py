@@ -13,12 +13,13 @@ from .spec import load_sweep
 
 
 def sweep_command(spec: str, *, workers: int | None, scheduler: str | None, out: Path | None, resume: bool,
-                  progress: bool) -> int:
+                  progress: bool, fmi: int = 2) -> int:
     sweep = load_sweep(spec)
     out = out if out is not None else Path("results") / sweep.name
     _check_output(out, "--out", folder=True)
     try:
-        outcome = run_sweep(sweep, out, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
+        outcome = run_sweep(sweep, out, workers=workers, scheduler=scheduler, resume=resume, progress=progress,
+                            fmi=fmi)
     except SweepInterrupted as e:
         print(f"drrac: interrupted: {e}; they are in {out / 'results.csv'} and {out / 'results.parquet'}; "
               f"`drrac sweep {spec} --out {out} --resume` goes on", file=sys.stderr)

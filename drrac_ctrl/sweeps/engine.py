@@ -5,7 +5,7 @@ bytes to the workers in a worker plugin (:class:`FMUShipment`), so a worker on a
 drrac package but neither the client's cache nor a compiler; the cluster hands the plugin to every worker,
 also to one that joins or is restarted later. Each worker writes the FMUs into its local directory once and
 keeps an :class:`~drrac_ctrl.components.FMUPool` over them: one extraction per FMU, instances reused from run
-to run (fmi2Reset). Every run is one task (:func:`~drrac_ctrl.sweeps.table.run_metrics`: the co-simulation
+to run (fmi2Reset, fmi3Reset). Every run is one task (:func:`~drrac_ctrl.sweeps.table.run_metrics`: the co-simulation
 ``drrac run`` does, and its summary); a task lost with its worker is run again elsewhere (the scheduler
 reschedules it, up to its ``allowed-failures``; ``retries`` covers a task that raised), and a run that
 raises comes back as a row with its error. Rows are appended to DIR/results.csv as runs finish, so an
@@ -152,12 +152,12 @@ class SweepOutcome:
 
 
 def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, progress: bool = True,
+              resume: bool = False, progress: bool = True, fmi: int = 2,
               log: Callable[[str], None] | None = None) -> SweepOutcome:
     """Run every run of ``sweep`` not yet in ``out``/results.csv (with ``resume``; without it the folder must
     hold no results), on a local cluster of ``workers`` processes (default: one per core) or on the cluster
-    whose scheduler is at ``scheduler`` (tcp://HOST:PORT). Writes out/results.csv and out/results.parquet;
-    ``log`` takes the line saying what runs where (default: stderr)."""
+    whose scheduler is at ``scheduler`` (tcp://HOST:PORT), with the FMUs of FMI version ``fmi``. Writes
+    out/results.csv and out/results.parquet; ``log`` takes the line saying what runs where (default: stderr)."""
     if scheduler is not None and workers is not None:
         raise SweepError("--workers sizes the local cluster; an existing cluster (--scheduler) has its own workers")
     if workers is not None and workers < 1:
@@ -195,7 +195,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
         if todo:
             bar = Progress(len(runs), resumed, progress)
             try:
-                _run(todo, targets, sweep, scheduler, workers, table, rows, bar)
+                _run(todo, targets, sweep, scheduler, workers, fmi, table, rows, bar)
             finally:
                 bar.close()
     finally:
@@ -214,10 +214,10 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
 
 
 def _run(todo: list[Run], targets: dict[int, dict[str, Any]], sweep: Sweep, scheduler: str | None,
-         workers: int | None, table: ResultsCSV, rows: list[dict[str, Any]], bar: Progress) -> None:
+         workers: int | None, fmi: int, table: ResultsCSV, rows: list[dict[str, Any]], bar: Progress) -> None:
     from distributed import as_completed
 
-    shipment = FMUShipment(fmu_paths(sweep.robot))
+    shipment = FMUShipment(fmu_paths(sweep.robot, fmi=fmi))
     with _client(workers, scheduler) as client:
         client.register_plugin(shipment)
         futures = {}
