@@ -9,13 +9,15 @@ once, the cases taking turns (in an order rotated from one repeat to the next) s
 - serial, fresh instances: run_scenario one run after the other in this process, each loading and
   instantiating the FMU afresh (what `drrac run` does per run) - the baseline;
 - serial, pooled instances: the same with an FMUPool (what a sweep worker does per run, without dask);
-- sweep on W local workers: run_sweep on a local cluster of W worker processes started before the clock
-  starts and warmed up by one sweep, so the time is the sweep's (connecting, shipping the FMUs, the runs,
-  writing the table), not the cluster's start-up, which is reported beside it.
+- sweep on W local workers: run_sweep on a local cluster of W worker processes, started for the case and
+  warmed up by a sweep of one sample off the clock, so the time is the sweep's (connecting, shipping the FMUs,
+  the runs, writing the table), not the cluster's start-up, which is reported beside it. No cluster is up
+  while the serial cases run.
 
 Before timing it checks that the sweep's rows are the serial runs' metrics, exactly. Throughput is reported as
 the median [min .. max] over the repeats of runs per second, and per repeat as a ratio to the serial baseline.
-The last lines break one run down (co-simulation, summary) to say what bounds the rate.
+The last lines say how many cores the runs kept busy (their CPU time over the sweep's time: on two cores under
+other load, less than two) and what this process took, and break one run down (co-simulation, summary).
 """
 from __future__ import annotations
 
@@ -63,42 +65,59 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(runs)} runs ({args.samples} samples of two-link-random x {len(sweep.schemes)} schemes), "
           f"{args.repeat} repeats, cases interleaved")
     pool = FMUPool(ensure_fmus(sweep.robot))
-    clusters = {}
-    for w in sizes:
-        t0 = time.perf_counter()
-        clusters[w] = distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                               dashboard_address=":0", silence_logs=logging.ERROR)
-        print(f"local cluster of {w} worker(s) started in {time.perf_counter() - t0:.1f} s")
+    warm_up = dataclasses.replace(sweep, samples=1)
     out = Path(tempfile.mkdtemp(prefix="drrac-bench-sweep-"))
     count = iter(range(10**6))
+    started: list[float] = []
+    cores: dict[int, list[tuple[float, float]]] = {w: [] for w in sizes}  # (workers', client's) CPU s per s
 
-    def sweep_on(w: int) -> list[dict]:
-        return run_sweep(sweep, out / str(next(count)), scheduler=clusters[w].scheduler_address, progress=False,
-                         log=lambda text: None).rows
+    def sweep_on(w: int, check: bool = False) -> float:
+        """Seconds of one sweep on a fresh local cluster of w workers, started and warmed up off the clock."""
+        t0 = time.perf_counter()
+        with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
+            started.append(time.perf_counter() - t0)
+            address = cluster.scheduler_address
+            run_sweep(warm_up, out / str(next(count)), scheduler=address, progress=False, log=lambda text: None)
+            t0, cpu0 = time.perf_counter(), time.process_time()
+            rows = run_sweep(sweep, out / str(next(count)), scheduler=address, progress=False,
+                             log=lambda text: None).rows
+            elapsed = time.perf_counter() - t0
+            cores[w].append((sum(r["cpu_time"] for r in rows) / elapsed, (time.process_time() - cpu0) / elapsed))
+        if check:
+            same = all(row[k] == s.get(k) for row, s in zip(rows, serial) for k in METRICS)
+            print(f"check: the sweep on {w} worker(s) gives the serial runs' metrics exactly: {same}")
+        return elapsed
+
+    def timed(fn) -> float:
+        t0 = time.perf_counter()
+        fn()
+        return time.perf_counter() - t0
 
     serial = [run_metrics(r.scenario, r.scheme) for r in runs]
-    for w in sizes:  # warm-up, and the check
-        rows = sweep_on(w)
-        same = all(row[k] == s.get(k) for row, s in zip(rows, serial) for k in METRICS)
-        print(f"check: the sweep on {w} worker(s) gives the serial runs' metrics exactly: {same}")
-    cases = {"serial, fresh instances": lambda: [run_metrics(r.scenario, r.scheme) for r in runs],
-             "serial, pooled instances": lambda: [run_metrics(r.scenario, r.scheme, pool) for r in runs]}
+    for w in sizes:
+        sweep_on(w, check=True)
+    cases = {"serial, fresh instances": lambda: timed(lambda: [run_metrics(r.scenario, r.scheme) for r in runs]),
+             "serial, pooled instances": lambda: timed(lambda: [run_metrics(r.scenario, r.scheme, pool) for r in runs])}
     cases.update({f"sweep on {w} local worker(s)": (lambda w=w: sweep_on(w)) for w in sizes})
     names = list(cases)
     seconds: dict[str, list[float]] = {n: [] for n in names}
     loads = []
     for rep in range(args.repeat):
         for name in names[rep % len(names):] + names[:rep % len(names)]:
-            t0 = time.perf_counter()
-            cases[name]()
-            seconds[name].append(time.perf_counter() - t0)
+            seconds[name].append(cases[name]())
         loads.append(os.getloadavg()[0])
+    print(f"local clusters started in {spread(np.array(started), '.1f')} s (not in the times below)")
     print(f"load average (1 min) after each repeat: {', '.join(f'{x:.2f}' for x in loads)}")
     base = np.array(seconds[names[0]])
     print(f"\n{'case':<32} {'runs/s, median [min .. max]':<30} ratio to serial, fresh")
     for name in names:
         rate = len(runs) / np.array(seconds[name])
         print(f"{name:<32} {spread(rate, '.2f'):<30} {spread(base / np.array(seconds[name]), '.2f')}")
+    for w in sizes:
+        used = np.array(cores[w][1:])  # the timed sweeps (the first one was the check)
+        print(f"sweep on {w} worker(s): the runs kept {spread(used[:, 0], '.2f')} cores busy, this process "
+              f"(client and scheduler) {spread(used[:, 1], '.2f')}")
     sc, scheme = runs[2].scenario, runs[2].scheme  # one DRRAC run, broken down
     t0 = time.perf_counter()
     for _ in range(5):
@@ -110,8 +129,6 @@ def main(argv: list[str] | None = None) -> int:
     t_sum = (time.perf_counter() - t0) / 5
     print(f"\none pooled run of {len(run.result)} samples: co-simulation {t_run * 1e3:.1f} ms, summary "
           f"{t_sum * 1e3:.1f} ms (drrac_ctrl.summary: a Jacobian and an SVD per sample in numpy)")
-    for c in clusters.values():
-        c.close()
     pool.close()
     return 0
 

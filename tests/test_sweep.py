@@ -80,7 +80,7 @@ def test_forty_runs_on_two_local_workers_equal_the_runs_one_by_one(tmp_path):
     assert len(rows) == 40 and outcome.errors == 0
     assert {r["target_region"] for r in rows} == {"inside", "on", "beyond"}
     assert len({r["worker"] for r in rows}) == 2 and not any(r["worker"].endswith(f":{os.getpid()}") for r in rows)
-    metrics = [c.name for c in outcome.columns if c.name not in ("wall_time", "worker")]
+    metrics = [c.name for c in outcome.columns if c.name not in ("wall_time", "cpu_time", "worker")]
     for run, row in zip(sweep.runs(), rows):
         s = run_scenario(run.scenario, run.scheme).summary()  # in this process, fresh instances
         assert row["run_id"] == run.run_id and row["scheme"] == run.scheme

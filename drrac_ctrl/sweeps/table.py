@@ -10,7 +10,7 @@ Columns, in order: ``run`` (position in the sweep), ``run_id`` (hash of the run'
   ``pos_err_excess`` (the final error beyond the least possible one, max(target_distance, 0)),
   ``final_ori_err`` (pose tasks), ``t_1cm``, ``max_final_speed`` and per joint ``final_speed[j]``,
   ``travel[j]`` (path length, self-motion) and ``net[j]`` [rad, rad/s, s, m];
-* ``wall_time`` [s] and ``worker`` (host:pid) of the run, ``warning`` (what the run warned, e.g. gains too
+* ``wall_time`` and ``cpu_time`` [s] (of the worker process) and ``worker`` (host:pid) of the run, ``warning`` (what the run warned, e.g. gains too
   high for Ts), ``error`` (empty unless the run raised: then the metrics are empty and this says why).
 
 Empty cells (CSV) and nulls (Parquet) stand for "none": never reached, not a pose task, not measured.
@@ -86,7 +86,8 @@ def columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
                Column("final_pos_err", FLOAT), Column("pos_err_excess", FLOAT), Column("final_ori_err", FLOAT),
                Column("t_1cm", FLOAT), Column("max_final_speed", FLOAT)]
     metrics += [Column(f"{what}[{j + 1}]", FLOAT) for what in ("final_speed", "travel", "net") for j in range(n)]
-    tail = [Column("wall_time", FLOAT), Column("worker", STR), Column("warning", STR), Column("error", STR)]
+    tail = [Column("wall_time", FLOAT), Column("cpu_time", FLOAT), Column("worker", STR), Column("warning", STR),
+            Column("error", STR)]
     return head + param_columns(sweep, runs) + metrics + tail
 
 
@@ -102,7 +103,7 @@ def error_text(e: BaseException) -> str:
 def run_metrics(scenario: Scenario, scheme: str, pool: FMUPool | None = None) -> dict[str, Any]:
     """Run one scenario with one scheme (:func:`~drrac_ctrl.scenario.run_scenario`) and return its metrics
     (the columns from ``t_end`` on); what the run raises is returned as its ``error``, never raised."""
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -116,7 +117,8 @@ def run_metrics(scenario: Scenario, scheme: str, pool: FMUPool | None = None) ->
         except Exception as e:  # a failed run is a row with its error
             out = {"error": error_text(e)}
     texts = dict.fromkeys(_one_line(w.message) for w in caught)
-    out.update(wall_time=time.perf_counter() - t0, worker=f"{socket.gethostname()}:{os.getpid()}",
+    out.update(wall_time=time.perf_counter() - t0, cpu_time=time.process_time() - cpu0,
+               worker=f"{socket.gethostname()}:{os.getpid()}",
                warning=" ; ".join(texts) or None)
     return out
 
