@@ -118,16 +118,16 @@ def main(argv: list[str] | None = None) -> int:
         used = np.array(cores[w][1:])  # the timed sweeps (the first one was the check)
         print(f"sweep on {w} worker(s): the runs kept {spread(used[:, 0], '.2f')} cores busy, this process "
               f"(client and scheduler) {spread(used[:, 1], '.2f')}")
-    sc, scheme = runs[2].scenario, runs[2].scheme  # one DRRAC run, broken down
-    t0 = time.perf_counter()
+    sc, scheme = runs[2].scenario, runs[2].scheme  # one DRRAC run, broken down in CPU time (robust to load)
+    t0 = time.process_time()
     for _ in range(5):
         run = run_scenario(sc, scheme, fmu_pool=pool)
-    t_run = (time.perf_counter() - t0) / 5
-    t0 = time.perf_counter()
+    t_run = (time.process_time() - t0) / 5
+    t0 = time.process_time()
     for _ in range(5):
         run.summary()
-    t_sum = (time.perf_counter() - t0) / 5
-    print(f"\none pooled run of {len(run.result)} samples: co-simulation {t_run * 1e3:.1f} ms, summary "
+    t_sum = (time.process_time() - t0) / 5
+    print(f"\none pooled run of {len(run.result)} samples, CPU time: co-simulation {t_run * 1e3:.1f} ms, summary "
           f"{t_sum * 1e3:.1f} ms (drrac_ctrl.summary: a Jacobian and an SVD per sample in numpy)")
     pool.close()
     return 0
