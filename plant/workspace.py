@@ -143,15 +143,12 @@ def workspace(robot: Robot, reach: float | None = None, centre=None) -> Workspac
             raise ValueError(f"reach must be a finite number > 0 m, got {reach!r}")
         c = np.zeros(dims) if centre is None else np.asarray(centre, dtype=float)
         return Workspace("ball", {"outer": Sphere(c, float(reach))})
-    if robot.n == 2 and all(link.alpha == 0.0 and link.d == 0.0 for link in robot.links) and not np.any(robot.tool):
+    if ik.is_planar_two_link(robot):
         l1, l2 = robot.links[0].a, robot.links[1].a
         o = np.zeros(2)
         return Workspace("two-link annulus", {"outer": Sphere(o, l1 + l2), "inner": Sphere(o, abs(l1 - l2), inner=True)})
-    try:
+    if ik.is_puma_type(robot) and not np.any(robot.tool):
         d1, a2, a3, d3, d4 = ik._puma_dims(robot)
-    except ValueError:
-        d1 = None
-    if d1 is not None and not np.any(robot.tool):
         L3 = math.hypot(a3, d4)
         c = np.array([0.0, 0.0, d1])
         outer = math.hypot(a2 + L3, d3)
