@@ -14,32 +14,39 @@ once, the cases taking turns (in an order rotated from one repeat to the next) s
   the runs, writing the table), not the cluster's start-up, which is reported beside it. No cluster is up
   while the serial cases run.
 
-Before timing it checks that the sweep's rows are the serial runs' metrics, exactly. Throughput is reported as
-the median [min .. max] over the repeats of runs per second, and per repeat as a ratio to the serial baseline.
+Every process computes with one BLAS thread (dask gives its workers one; here it is set too). Before timing it
+checks that the sweep's rows are the serial runs' metrics, exactly. Throughput is reported as the median
+[min .. max] over the repeats of runs per second, and per repeat as a ratio to the serial baseline.
 The last lines say how many cores the runs kept busy (their CPU time over the sweep's time: on two cores under
 other load, less than two) and what this process took, and break one run down (co-simulation, summary).
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import logging
 import os
-import sys
-import tempfile
-import time
-from pathlib import Path
 
-import numpy as np
+# One BLAS thread in this process too, as dask gives each worker (distributed.nanny.pre-spawn-environ): on these
+# small matrices OpenBLAS's own threads gain no time but about double the CPU time of a run, taking the other core.
+for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ[_var] = "1"
 
-from drrac_ctrl.components import FMUPool
-from drrac_ctrl.fmu import ensure_fmus
-from drrac_ctrl.scenario import run_scenario
-from drrac_ctrl.sweeps import load_sweep
-from drrac_ctrl.sweeps.engine import run_sweep
-from drrac_ctrl.sweeps.table import run_metrics
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import logging  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-from benchmarks.common import cpu_name, spread
+import numpy as np  # noqa: E402
+
+from drrac_ctrl.components import FMUPool  # noqa: E402
+from drrac_ctrl.fmu import ensure_fmus  # noqa: E402
+from drrac_ctrl.scenario import run_scenario  # noqa: E402
+from drrac_ctrl.sweeps import load_sweep  # noqa: E402
+from drrac_ctrl.sweeps.engine import local_cluster, run_sweep  # noqa: E402
+from drrac_ctrl.sweeps.table import run_metrics  # noqa: E402
+
+from benchmarks.common import cpu_name, spread  # noqa: E402
 
 METRICS = ("t_end", "passes", "final_pos_err", "t_singular", "t_1cm", "max_final_speed", "stop_reason")
 
@@ -54,7 +61,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="timed repeats of every case")
     parser.add_argument("--workers", default="1,2", help="local cluster sizes, comma-separated")
     args = parser.parse_args(argv)
-    import distributed
 
     logging.getLogger("distributed").setLevel(logging.ERROR)  # the clusters' start and close, line by line
 
@@ -74,8 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     def sweep_on(w: int, check: bool = False) -> float:
         """Seconds of one sweep on a fresh local cluster of w workers, started and warmed up off the clock."""
         t0 = time.perf_counter()
-        with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
+        with local_cluster(w) as cluster:  # the cluster drrac sweep starts
             started.append(time.perf_counter() - t0)
             address = cluster.scheduler_address
             run_sweep(warm_up, out / str(next(count)), scheduler=address, progress=False, log=lambda text: None)

@@ -81,16 +81,29 @@ def default_workers() -> int:
 
 
 @contextmanager
+def local_cluster(workers: int | None = None) -> Iterator[Any]:
+    """The local dask cluster a sweep runs on without a scheduler: ``workers`` processes (default one per core)
+    of one thread each, on this machine's loopback interface."""
+    import dask
+    from distributed import LocalCluster
+
+    # The workers' statistical profiler samples the running task's stack every 10 ms: 6-10 % of a run's time.
+    with dask.config.set({"distributed.worker.profile.enabled": False}), \
+            LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
+                         host="127.0.0.1", dashboard_address=":0",  # a free port: no clash with another cluster
+                         ) as cluster:
+        yield cluster
+
+
+@contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
-    from distributed import Client, LocalCluster  # the one engine of both: a local cluster, or the one given
+    from distributed import Client  # the one engine of both: a local cluster, or the one given
 
     if scheduler is not None:
         with Client(scheduler, timeout="30s") as client:
             yield client
         return
-    with LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address=":0",  # a free port: no clash with another cluster
-                      ) as cluster, Client(cluster) as client:
+    with local_cluster(workers) as cluster, Client(cluster) as client:
         yield client
 
 
