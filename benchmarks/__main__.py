@@ -5,6 +5,7 @@
 Each benchmark interleaves its own cases and forms its ratios per repeat (benchmarks/README.md); this runs
 them one after the other and prints their checks, then one Markdown table of all rows.
 """
+
 from __future__ import annotations
 
 import sys

@@ -13,6 +13,7 @@ Run from the project folder. Cases, each timed in every repeat (see benchmarks/R
 - the same controller round trip when the step computes nothing (a step between samples, outputs
   held): the floor of what a master written in Python can reach per component and step.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -22,15 +23,23 @@ from collections.abc import Callable
 
 import numpy as np
 
+from benchmarks.common import (
+    Options,
+    Result,
+    Section,
+    measure,
+    parse_args,
+    print_environment,
+    print_result,
+    speedup,
+    start,
+)
 from drrac_ctrl.components import REAL, FMUComponent, expand
 from drrac_ctrl.controller import ControllerParams, SampledController
 from drrac_ctrl.master import Master
 from drrac_ctrl.scenario import Scenario, build_master, fmu_paths, load_scenario
 from plant.dynamics import gravity_torque
 from plant.simulate import PlantOptions, rk4_step
-
-from benchmarks.common import Options, Result, Section, measure, parse_args, print_environment, print_result, \
-    speedup, start
 
 SCHEME = "DRRAC"
 TASKS = {"position": "puma-exp2", "pose": "puma-exp3"}  # the paper's PUMA experiments with each task
@@ -95,7 +104,9 @@ def add_controller(cases: Cases, checks: dict[str, float], m: Master, sc: Scenar
     start(comp, m.start_values("controller"))
     rt = RoundTrip(comp, list(x), np.concatenate(list(x.values())), _real_outputs(comp), sc.Ts)
     rt.prepared()
-    checks[f"controller FMU, {task} task: tau against numpy"] = _rel_diff(rt.output("tau"), cases[f"{task} numpy"]().tau)
+    checks[f"controller FMU, {task} task: tau against numpy"] = _rel_diff(
+        rt.output("tau"), cases[f"{task} numpy"]().tau
+    )
     cases[f"{task} fmpy"], cases[f"{task} prepared"] = rt.fmpy_api, rt.prepared
 
 
@@ -127,8 +138,9 @@ def add_plant(cases: Cases, checks: dict[str, float], m: Master, sc: Scenario) -
 
 def add_held(cases: Cases, stack: contextlib.ExitStack, m: Master, sc: Scenario, fmu_dir: str | None) -> None:
     """Cases 'held fmpy|prepared': the position-task round trip on a controller whose steps only hold."""
-    comp = stack.enter_context(contextlib.closing(
-        FMUComponent("held", fmu_paths(sc.robot, fmu_dir)["controller"], sampled=True)))
+    comp = stack.enter_context(
+        contextlib.closing(FMUComponent("held", fmu_paths(sc.robot, fmu_dir)["controller"], sampled=True))
+    )
     start(comp, {**m.start_values("controller"), "Ts": HELD_TS})
     x = _controller_inputs(sc, "position")
     rt = RoundTrip(comp, list(x), np.concatenate(list(x.values())), _real_outputs(comp), sc.Ts)
@@ -154,24 +166,37 @@ def run(opts: Options) -> Result:
     for task, name in TASKS.items():
         s = Section(f"Controller sample, PUMA 560, {SCHEME}, {task} task ({name} start, q' = {QD} rad/s)", "us/sample")
         s.add("numpy SampledController.sample (baseline)", t[f"{task} numpy"])
-        s.add("controller FMU, fmpy setReal/doStep/getReal", t[f"{task} fmpy"],
-              speedup(t[f"{task} fmpy"], t[f"{task} numpy"], "numpy"))
-        s.add("controller FMU, the master's bound ctypes calls", t[f"{task} prepared"],
-              speedup(t[f"{task} prepared"], t[f"{task} numpy"], "numpy"))
+        s.add(
+            "controller FMU, fmpy setReal/doStep/getReal",
+            t[f"{task} fmpy"],
+            speedup(t[f"{task} fmpy"], t[f"{task} numpy"], "numpy"),
+        )
+        s.add(
+            "controller FMU, the master's bound ctypes calls",
+            t[f"{task} prepared"],
+            speedup(t[f"{task} prepared"], t[f"{task} numpy"], "numpy"),
+        )
         result.sections.append(s)
     s = Section(f"Plant communication step, PUMA 560, {plant_step}", "us/step")
     s.add("numpy rk4_step (baseline)", t["plant numpy"])
-    s.add("plant FMU, fmpy setReal/doStep/getReal", t["plant fmpy"], speedup(t["plant fmpy"], t["plant numpy"], "numpy"))
-    s.add("plant FMU, the master's bound ctypes calls", t["plant prepared"],
-          speedup(t["plant prepared"], t["plant numpy"], "numpy"))
+    s.add(
+        "plant FMU, fmpy setReal/doStep/getReal", t["plant fmpy"], speedup(t["plant fmpy"], t["plant numpy"], "numpy")
+    )
+    s.add(
+        "plant FMU, the master's bound ctypes calls",
+        t["plant prepared"],
+        speedup(t["plant prepared"], t["plant numpy"], "numpy"),
+    )
     result.sections.append(s)
     s = Section("Controller round trip computing nothing (step between samples, outputs held)", "us/call")
     for style, label in (("fmpy", "fmpy setReal/doStep/getReal"), ("prepared", "the master's bound ctypes calls")):
         s.add(label, t[f"held {style}"], speedup(t[f"held {style}"], t[f"position {style}"], "its position sample"))
     for task in TASKS:
         sample, floor = np.median(t[f"{task} prepared"]) * 1e6, np.median(t["held prepared"]) * 1e6
-        s.notes.append(f"of a {task}-task FMU sample ({sample:.1f} us), ~{sample - floor:.1f} us is the C computation, "
-                       f"the rest ({floor:.1f} us) the round trip itself")
+        s.notes.append(
+            f"of a {task}-task FMU sample ({sample:.1f} us), ~{sample - floor:.1f} us is the C computation, "
+            f"the rest ({floor:.1f} us) the round trip itself"
+        )
     result.sections.append(s)
     return result
 

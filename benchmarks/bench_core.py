@@ -20,6 +20,7 @@ of puma-exp2, every joint moving at 0.1 rad/s, the gravity torque applied, the s
 
 Pinocchio (``pip install '.[bench]'``) is only a benchmark dependency; without it its rows are left out.
 """
+
 from __future__ import annotations
 
 import ctypes as ct
@@ -31,14 +32,22 @@ from pathlib import Path
 import numpy as np
 
 import plant
+from benchmarks.common import (
+    Options,
+    Result,
+    Section,
+    measure,
+    parse_args,
+    print_environment,
+    print_result,
+    ratio,
+    speedup,
+)
 from drrac_ctrl.controller import ControllerParams, SampledController
 from drrac_ctrl.fmu import CFLAGS, FMU_SRC, compiler, core_headers, robot_c_source
 from drrac_ctrl.fmu.codegen import ctypes_params
 from drrac_ctrl.scenario import load_scenario
 from plant.dynamics import gravity_torque
-
-from benchmarks.common import Options, Result, Section, measure, parse_args, print_environment, print_result, \
-    ratio, speedup
 
 HERE = Path(__file__).resolve().parent
 CORE = FMU_SRC / "core"
@@ -87,8 +96,9 @@ def pinocchio_model(robot: plant.Robot, armature: bool):
         joint = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
         ca, sa = np.cos(L.alpha), np.sin(L.alpha)
         after = pin.SE3(np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]]), np.array([L.a, 0.0, L.d]))
-        model.appendBodyToJoint(joint, after.act(pin.Inertia(L.m, np.asarray(L.r, float), np.asarray(L.I, float))),
-                                pin.SE3.Identity())
+        model.appendBodyToJoint(
+            joint, after.act(pin.Inertia(L.m, np.asarray(L.r, float), np.asarray(L.I, float))), pin.SE3.Identity()
+        )
         parent, placement = joint, after
     if armature:
         model.armature = np.array([L.Jm * L.G**2 for L in robot.links])
@@ -117,8 +127,14 @@ def run(opts: Options) -> Result:
 
     with tempfile.TemporaryDirectory(prefix="drrac-bench-") as tmp:
         lib = build_library(robot, Path(tmp))
-        for name in ("drb_forward_dynamics", "drb_rnea", "drb_mass_matrix", "drb_hybrid_derivatives",
-                     "drb_plant_step", "drb_ctrl_sample"):
+        for name in (
+            "drb_forward_dynamics",
+            "drb_rnea",
+            "drb_mass_matrix",
+            "drb_hybrid_derivatives",
+            "drb_plant_step",
+            "drb_ctrl_sample",
+        ):
             getattr(lib, name).restype = ct.c_double
         lib.drb_plant_step.argtypes = [ct.c_long, I_P, ct.c_int, ct.c_double, ct.c_double, D, D, D, D, D]
         L = {**LOOPS, **{f"{task} {scheme}": LOOPS[task] for task in TASKS for scheme in SCHEMES}}  # calls per case
@@ -126,20 +142,25 @@ def run(opts: Options) -> Result:
         cases["M"] = lambda: lib.drb_mass_matrix(L["M"], _p(model), _p(q), _p(M))
         zero = np.zeros(n)
         cases["rnea"] = lambda: lib.drb_rnea(L["rnea"], _p(model), _p(q), _p(qd), _p(zero), _p(out))
-        cases["me"] = lambda: lib.drb_hybrid_derivatives(L["me"], _p(model), saturation, _p(q), _p(qd), _p(tau), _p(out))
+        cases["me"] = lambda: lib.drb_hybrid_derivatives(
+            L["me"], _p(model), saturation, _p(q), _p(qd), _p(tau), _p(out)
+        )
         q1, qd1 = np.zeros(n), np.zeros(n)
-        cases["step"] = lambda: lib.drb_plant_step(L["step"], _p(model), saturation, H, H_INT, _p(q), _p(qd), _p(tau),
-                                                   _p(q1), _p(qd1))
+        cases["step"] = lambda: lib.drb_plant_step(
+            L["step"], _p(model), saturation, H, H_INT, _p(q), _p(qd), _p(tau), _p(q1), _p(qd1)
+        )
         for task, scenario in TASKS.items():
             for scheme in SCHEMES:
                 add_controller(lib, cases, result, task, load_scenario(scenario), scheme)
         have_pin = add_pinocchio(cases, robot, terms, q, qd, tau)
         if have_pin:  # the C result of each case against Pinocchio's
-            for case, c_out, base, what in (("fd", out, "pin aba", "forward dynamics against pin.aba"),
-                                            ("me", out, "pin aba", "Model Exchange derivatives against pin.aba"),
-                                            ("M", M, "pin crba", "mass matrix against pin.crba"),
-                                            ("rnea", out, "pin rnea", "inverse dynamics against pin.rnea"),
-                                            ("step", qd1, "pin step", "plant step: q' against the RK4 on pin.aba")):
+            for case, c_out, base, what in (
+                ("fd", out, "pin aba", "forward dynamics against pin.aba"),
+                ("me", out, "pin aba", "Model Exchange derivatives against pin.aba"),
+                ("M", M, "pin crba", "mass matrix against pin.crba"),
+                ("rnea", out, "pin rnea", "inverse dynamics against pin.rnea"),
+                ("step", qd1, "pin step", "plant step: q' against the RK4 on pin.aba"),
+            ):
                 cases[case]()
                 c_result = c_out.copy()
                 ref = np.asarray(cases[base]()[1] if case == "step" else cases[base](), float)
@@ -149,33 +170,47 @@ def run(opts: Options) -> Result:
         t = measure(cases, opts.repeat, opts.block)
     t = {name: t[name] / L.get(name, 1) for name in t}  # per operation
 
-    s = Section(f"C core, PUMA 560 ({sc.name} start, q' = {QD} rad/s, gravity torque), one operation timed "
-                "in a C loop; Pinocchio from Python", "us/call")
-    rows = (("fd", "forward dynamics drc_forward_dynamics (CRBA, Cholesky)", "pin aba", "pin.aba"),
-            ("me", "Model Exchange derivatives drc_plant_hybrid_derivatives", "pin aba", "pin.aba"),
-            ("M", "mass matrix drc_mass_matrix (CRBA)", "pin crba", "pin.crba"),
-            ("rnea", "inverse dynamics drc_rnea", "pin rnea", "pin.rnea"))
+    s = Section(
+        f"C core, PUMA 560 ({sc.name} start, q' = {QD} rad/s, gravity torque), one operation timed "
+        "in a C loop; Pinocchio from Python",
+        "us/call",
+    )
+    rows = (
+        ("fd", "forward dynamics drc_forward_dynamics (CRBA, Cholesky)", "pin aba", "pin.aba"),
+        ("me", "Model Exchange derivatives drc_plant_hybrid_derivatives", "pin aba", "pin.aba"),
+        ("M", "mass matrix drc_mass_matrix (CRBA)", "pin crba", "pin.crba"),
+        ("rnea", "inverse dynamics drc_rnea", "pin rnea", "pin.rnea"),
+    )
     for case, label, base, base_name in rows:
         s.add(label, t[case], speedup(t[case], t[base], base_name) if have_pin else "")
     if have_pin:
-        for base, label in (("pin aba", "Pinocchio pin.aba, from Python"), ("pin crba", "Pinocchio pin.crba, from Python"),
-                            ("pin rnea", "Pinocchio pin.rnea, from Python"),
-                            ("pin floor", "Pinocchio pin.aba on a model without joints (call floor)")):
+        for base, label in (
+            ("pin aba", "Pinocchio pin.aba, from Python"),
+            ("pin crba", "Pinocchio pin.crba, from Python"),
+            ("pin rnea", "Pinocchio pin.rnea, from Python"),
+            ("pin floor", "Pinocchio pin.aba on a model without joints (call floor)"),
+        ):
             s.add(label, t[base])
     else:
         s.notes.append("Pinocchio is not installed (pip install '.[bench]'): its baselines are left out")
     result.sections.append(s)
 
     s = Section("C core, plant step and controller sample, each timed in a C loop", "us/call")
-    s.add(f"plant step drc_plant_rk4, H = {H * 1e3:g} ms, {round(H / H_INT)} RK4 substeps", t["step"],
-          speedup(t["step"], t["pin step"], "RK4 on pin.aba") if have_pin else "")
+    s.add(
+        f"plant step drc_plant_rk4, H = {H * 1e3:g} ms, {round(H / H_INT)} RK4 substeps",
+        t["step"],
+        speedup(t["step"], t["pin step"], "RK4 on pin.aba") if have_pin else "",
+    )
     if have_pin:
         s.add("the same RK4 in Python on pin.aba", t["pin step"])
     for task in TASKS:
         for scheme in SCHEMES:
             case = f"{task} {scheme}"
-            s.add(f"controller sample drc_ctrl_sample, {scheme}, {task} task", t[case],
-                  ratio(t[case], t["step"], "plant step"))
+            s.add(
+                f"controller sample drc_ctrl_sample, {scheme}, {task} task",
+                t[case],
+                ratio(t[case], t["step"], "plant step"),
+            )
     result.sections.append(s)
     return result
 
@@ -196,8 +231,10 @@ def add_controller(lib: ct.CDLL, cases: dict, result: Result, task: str, sc, sch
     cases[f"{task} {scheme}"] = lambda: lib.drb_ctrl_sample(LOOPS[task], *args)
     lib.drb_ctrl_sample(1, *args)
     ref = SampledController(robot, params).sample(q, qd, sp.target, quat_d=sp.quat if task == "pose" else None)
-    result.checks.append(f"C controller sample, {scheme}, {task} task: tau against numpy: max relative difference "
-                         f"{_rel(tau, ref.tau):.1e}")
+    result.checks.append(
+        f"C controller sample, {scheme}, {task} task: tau against numpy: max relative difference "
+        f"{_rel(tau, ref.tau):.1e}"
+    )
 
 
 def add_pinocchio(cases: dict, robot: plant.Robot, terms: dict[str, bool], q, qd, tau) -> bool:

@@ -19,6 +19,7 @@ Run from the project folder. Cases, each timed in every repeat (see benchmarks/R
 - ``drrac run puma-exp3 --scheme drrac --stop-time 12`` as a command (wall time of the process) against
   ``python -c "import numpy"``, the floor of any command on numpy.
 """
+
 from __future__ import annotations
 
 import ctypes as ct
@@ -29,15 +30,24 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.common import (
+    Fresh,
+    Options,
+    Result,
+    Section,
+    measure,
+    parse_args,
+    print_environment,
+    print_result,
+    ratio,
+    start,
+)
 from drrac_ctrl.components import BOOLEAN, ENUMERATION, INTEGER, REAL, FMUComponent, expand
 from drrac_ctrl.fmu import CFLAGS, compiler, ensure_fmus, fmi_headers_dir
 from drrac_ctrl.master import Master
 from drrac_ctrl.results import columns
 from drrac_ctrl.scenario import Scenario, build_master, fmu_paths, load_scenario
 from plant import load_robot, puma_ik
-
-from benchmarks.common import Fresh, Options, Result, Section, measure, parse_args, print_environment, print_result, \
-    ratio, start
 
 HERE = Path(__file__).resolve().parent
 SCENARIO, SCHEME = "puma-exp2", "DRRAC"
@@ -47,9 +57,18 @@ CLI = ["run", "puma-exp3", "--scheme", "drrac", "--stop-time", "12", "--no-progr
 class _Fmu(ct.Structure):
     """drb_fmu of bench_loop.c."""
 
-    _fields_ = [("set_real", ct.c_void_p), ("do_step", ct.c_void_p), ("get_real", ct.c_void_p),
-                ("instance", ct.c_void_p), ("in_vr", ct.c_void_p), ("n_in", ct.c_size_t), ("out_vr", ct.c_void_p),
-                ("n_out", ct.c_size_t), ("inputs", ct.c_void_p), ("outputs", ct.c_void_p)]
+    _fields_ = [
+        ("set_real", ct.c_void_p),
+        ("do_step", ct.c_void_p),
+        ("get_real", ct.c_void_p),
+        ("instance", ct.c_void_p),
+        ("in_vr", ct.c_void_p),
+        ("n_in", ct.c_size_t),
+        ("out_vr", ct.c_void_p),
+        ("n_out", ct.c_size_t),
+        ("inputs", ct.c_void_p),
+        ("outputs", ct.c_void_p),
+    ]
 
 
 def build_loop(out: Path) -> ct.CDLL:
@@ -60,8 +79,7 @@ def build_loop(out: Path) -> ct.CDLL:
     if run.returncode != 0 or run.stderr:
         raise RuntimeError(f"compiling the benchmark loop failed or warned:\n{' '.join(cmd)}\n{run.stderr}")
     lib = ct.CDLL(str(lib))
-    lib.drb_loop.argtypes = [ct.POINTER(_Fmu), ct.POINTER(_Fmu), ct.c_size_t, ct.c_size_t, ct.c_double,
-                             ct.c_void_p]
+    lib.drb_loop.argtypes = [ct.POINTER(_Fmu), ct.POINTER(_Fmu), ct.c_size_t, ct.c_size_t, ct.c_double, ct.c_void_p]
     return lib
 
 
@@ -77,8 +95,16 @@ def _loop_fmu(comp: FMUComponent, inputs: list[str], outputs: list[str]) -> tupl
 
     dll = comp.fmu.dll
     (in_vr, n_in, inp), (out_vr, n_out, out) = port(inputs), port(outputs)
-    fmu = _Fmu(*(ct.cast(getattr(dll, f), ct.c_void_p).value for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
-               comp.fmu.component, in_vr, n_in, out_vr, n_out, inp, out)
+    fmu = _Fmu(
+        *(ct.cast(getattr(dll, f), ct.c_void_p).value for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
+        comp.fmu.component,
+        in_vr,
+        n_in,
+        out_vr,
+        n_out,
+        inp,
+        out,
+    )
     return fmu, arrays
 
 
@@ -91,7 +117,8 @@ def c_loop(lib: ct.CDLL, m: Master, n_steps: int, h: float) -> np.ndarray:
     p, keep_p = _loop_fmu(plant, ["tau"], ["q", "qd"])
     for fmu in (c, p):  # the outputs after initialisation
         ct.CFUNCTYPE(ct.c_int, ct.c_void_p, ct.c_void_p, ct.c_size_t, ct.c_void_p)(fmu.get_real)(
-            fmu.instance, fmu.out_vr, fmu.n_out, fmu.outputs)
+            fmu.instance, fmu.out_vr, fmu.n_out, fmu.outputs
+        )
     n = len(expand(plant.variables, "q"))
     q = np.empty((n_steps + 1, n))
     status = lib.drb_loop(ct.byref(c), ct.byref(p), n, n_steps, h, q.ctypes.data)
@@ -142,7 +169,11 @@ def hand_loop(m: Master, n_steps: int, h: float) -> np.ndarray:
     start(plant, m.start_values("plant"))
     state = expand(plant.variables, "q") + expand(plant.variables, "qd")
     c_in = ctrl.port(expand(ctrl.variables, "q") + expand(ctrl.variables, "qd"))
-    c_out, p_in, p_out = ctrl.port(expand(ctrl.variables, "tau")), plant.port(expand(plant.variables, "tau")), plant.port(state)
+    c_out, p_in, p_out = (
+        ctrl.port(expand(ctrl.variables, "tau")),
+        plant.port(expand(plant.variables, "tau")),
+        plant.port(state),
+    )
     c, p = ctrl.fmu, plant.fmu
     c.fmi2GetReal(c.component, c_out.c_vrs, len(c_out), c_out.c_values)  # outputs after initialisation
     p.fmi2GetReal(p.component, p_out.c_vrs, len(p_out), p_out.c_values)
@@ -178,8 +209,11 @@ class LibcosimRun:
 
         self.stop_ns = round(stop * 1e9)
         self.execution = CosimExecution.from_step_size(round(h * 1e9))
-        setters = {REAL: self.execution.real_initial_value, INTEGER: self.execution.integer_initial_value,
-                   BOOLEAN: self.execution.boolean_initial_value}
+        setters = {
+            REAL: self.execution.real_initial_value,
+            INTEGER: self.execution.integer_initial_value,
+            BOOLEAN: self.execution.boolean_initial_value,
+        }
         self.index, self.slaves = {}, []  # instance name -> libcosim's slave index
         for comp in m.components:
             self.slaves.append(CosimLocalSlave(fmu_path=str(comp.path), instance_name=comp.name))
@@ -215,8 +249,10 @@ def libcosim_available() -> bool:
 
 def _command(args: list[str]):
     """A case running ``python args`` as a process (its output discarded; a failure raises)."""
+
     def run() -> None:
         subprocess.run([sys.executable, *args], check=True, stdout=subprocess.DEVNULL)
+
     return run
 
 
@@ -229,18 +265,25 @@ def run(opts: Options) -> Result:
     result = Result()
     have_libcosim = libcosim_available()
     cli = CLI + (["--fmu-dir", opts.fmu_dir] if opts.fmu_dir else [])
-    with tempfile.TemporaryDirectory(prefix="drrac-bench-") as tmp, minimal_master(sc, opts.fmu_dir) as m, \
-            build_master(sc, SCHEME, fmu_dir=opts.fmu_dir) as full, \
-            build_master(sc, SCHEME, controller="reference", plant="reference") as ref, \
-            readme_master(opts.fmu_dir) as readme:
+    with (
+        tempfile.TemporaryDirectory(prefix="drrac-bench-") as tmp,
+        minimal_master(sc, opts.fmu_dir) as m,
+        build_master(sc, SCHEME, fmu_dir=opts.fmu_dir) as full,
+        build_master(sc, SCHEME, controller="reference", plant="reference") as ref,
+        readme_master(opts.fmu_dir) as readme,
+    ):
         lib = build_loop(Path(tmp))
         q_master = columns(m.run(n_fmu * Ts, Ts), "plant.q")
         for name, q in (("C loop", c_loop(lib, m, n_fmu, Ts)), ("hand loop", hand_loop(m, n_fmu, Ts))):
-            result.checks.append(f"{name} against the master, plant.q over {n_fmu} steps: max |difference| "
-                                 f"{np.max(np.abs(q - q_master)):.1e} rad")
+            result.checks.append(
+                f"{name} against the master, plant.q over {n_fmu} steps: max |difference| "
+                f"{np.max(np.abs(q - q_master)):.1e} rad"
+            )
         q_readme = columns(readme.run(stop, Ts), "plant.q")
-        result.checks.append(f"C loop against the master, README example over {stop:g} s: max |difference| "
-                             f"{np.max(np.abs(c_loop(lib, readme, round(stop / Ts), Ts) - q_readme)):.1e} rad")
+        result.checks.append(
+            f"C loop against the master, README example over {stop:g} s: max |difference| "
+            f"{np.max(np.abs(c_loop(lib, readme, round(stop / Ts), Ts) - q_readme)):.1e} rad"
+        )
         if have_libcosim:
             q_jacobi = columns(readme.run(stop, Ts, ordering="jacobi", initial_inputs="iterated"), "plant.q")
             lc = LibcosimRun(readme, stop, Ts)
@@ -248,8 +291,10 @@ def run(opts: Options) -> Result:
             vrs = [v.vr for v in expand(readme.component("plant").variables, "q")]
             q_lc = np.array(lc.observer.last_real_values(lc.index["plant"], vrs))
             lc.close()
-            result.checks.append(f"libcosim against the master (Jacobi, iterated), README example, plant.q at "
-                                 f"{stop:g} s: max |difference| {np.max(np.abs(q_lc - q_jacobi[-1])):.1e} rad")
+            result.checks.append(
+                f"libcosim against the master (Jacobi, iterated), README example, plant.q at "
+                f"{stop:g} s: max |difference| {np.max(np.abs(q_lc - q_jacobi[-1])):.1e} rad"
+            )
         steps = {"c": n_fmu, "hand": n_fmu, "master": n_fmu, "full": n_fmu, "reference": n_ref}
         cases = {
             "c": lambda: c_loop(lib, m, n_fmu, Ts),
@@ -268,36 +313,54 @@ def run(opts: Options) -> Result:
         t = measure(cases, opts.repeat, opts.block)
 
     per_step = {name: t[name] / steps[name] for name in steps}
-    s = Section(f"Co-simulation of {SCENARIO} ({SCHEME}), controller then plant, Ts = {Ts * 1e3:g} ms, runs of {n_fmu} "
-                f"steps ({n_ref} with the reference parts), a run's set-up included", "us/step")
+    s = Section(
+        f"Co-simulation of {SCENARIO} ({SCHEME}), controller then plant, Ts = {Ts * 1e3:g} ms, runs of {n_fmu} "
+        f"steps ({n_ref} with the reference parts), a run's set-up included",
+        "us/step",
+    )
     s.add("C loop over the master's FMU instances (baseline)", per_step["c"])
-    for case, label in (("hand", "hand loop in Python over FMPy's FMU2Slave calls"),
-                        ("master", "master, FMUs, recording plant.q"),
-                        ("full", "master, FMUs, scenario recording and limit"),
-                        ("reference", "master, numpy reference parts, scenario recording")):
+    for case, label in (
+        ("hand", "hand loop in Python over FMPy's FMU2Slave calls"),
+        ("master", "master, FMUs, recording plant.q"),
+        ("full", "master, FMUs, scenario recording and limit"),
+        ("reference", "master, numpy reference parts, scenario recording"),
+    ):
         s.add(label, per_step[case], ratio(per_step[case], per_step["c"], "C loop"))
     for case, what in (("master", "recording plant.q"), ("full", "with drrac run's recording and limit")):
         extra = per_step[case] - per_step["c"]
-        s.notes.append(f"the master {what} costs {np.median(extra) * 1e6:.1f} us per step "
-                       f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the C loop")
+        s.notes.append(
+            f"the master {what} costs {np.median(extra) * 1e6:.1f} us per step "
+            f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the C loop"
+        )
     result.sections.append(s)
 
-    s = Section(f"README example (Scripting a co-simulation) run to {stop:g} s: PUMA 560, DRRAC, position task, "
-                f"{round(stop / Ts)} steps of {Ts * 1e3:g} ms", "ms/run", 1e3)
+    s = Section(
+        f"README example (Scripting a co-simulation) run to {stop:g} s: PUMA 560, DRRAC, position task, "
+        f"{round(stop / Ts)} steps of {Ts * 1e3:g} ms",
+        "ms/run",
+        1e3,
+    )
     base, base_name = ("readme libcosim", "libcosim") if have_libcosim else ("readme c", "C loop")
     if have_libcosim:
         s.add("OSP libcosim (libcosimpy), one simulate_until (baseline)", t["readme libcosim"])
     else:
         s.notes.append("libcosimpy is not installed (pip install '.[bench]'): its baseline is left out")
-    for case, label in (("readme gs", "Master.run, Gauss-Seidel"), ("readme jacobi", "Master.run, Jacobi, iterated"),
-                        ("readme c", "C loop over the master's FMU instances")):
+    for case, label in (
+        ("readme gs", "Master.run, Gauss-Seidel"),
+        ("readme jacobi", "Master.run, Jacobi, iterated"),
+        ("readme c", "C loop over the master's FMU instances"),
+    ):
         s.add(label, t[case], "" if case == base else ratio(t[case], t[base], base_name))
     extra = (t["readme gs"] - t["readme c"]) / round(stop / Ts)
-    s.notes.append(f"over the {stop:g} s run, Master.run (Gauss-Seidel) costs {np.median(extra) * 1e6:.1f} us per step "
-                   f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the C loop")
+    s.notes.append(
+        f"over the {stop:g} s run, Master.run (Gauss-Seidel) costs {np.median(extra) * 1e6:.1f} us per step "
+        f"[{extra.min() * 1e6:.1f} .. {extra.max() * 1e6:.1f}] beyond the C loop"
+    )
     rtf = stop / t["readme gs"]
-    s.notes.append(f"Master.run (Gauss-Seidel) runs the {stop:g} s loop {np.median(rtf):.0f} times faster than real "
-                   f"time [{rtf.min():.0f} .. {rtf.max():.0f}]")
+    s.notes.append(
+        f"Master.run (Gauss-Seidel) runs the {stop:g} s loop {np.median(rtf):.0f} times faster than real "
+        f"time [{rtf.min():.0f} .. {rtf.max():.0f}]"
+    )
     result.sections.append(s)
 
     s = Section(f"Command line: drrac {' '.join(CLI)}, wall time of the process", "s/run", 1.0)

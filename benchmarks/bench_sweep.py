@@ -20,6 +20,7 @@ checks that the sweep's rows are the serial runs' metrics, exactly. Throughput i
 The last lines say how many cores the runs kept busy (their CPU time over the sweep's time: on two cores under
 other load, less than two) and what this process took, and break one run down (co-simulation, summary).
 """
+
 from __future__ import annotations
 
 import os
@@ -39,14 +40,13 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from benchmarks.common import cpu_name, spread  # noqa: E402
 from drrac_ctrl.components import FMUPool  # noqa: E402
 from drrac_ctrl.fmu import ensure_fmus  # noqa: E402
 from drrac_ctrl.scenario import run_scenario  # noqa: E402
 from drrac_ctrl.sweeps import load_sweep  # noqa: E402
 from drrac_ctrl.sweeps.engine import local_cluster, run_sweep  # noqa: E402
 from drrac_ctrl.sweeps.table import run_metrics  # noqa: E402
-
-from benchmarks.common import cpu_name, spread  # noqa: E402
 
 METRICS = ("t_end", "passes", "final_pos_err", "t_singular", "t_1cm", "max_final_speed", "stop_reason")
 
@@ -68,8 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     runs = sweep.runs()
     sizes = [int(w) for w in args.workers.split(",")]
     print(f"{time.strftime('%Y-%m-%d')}, {cpu_name()}, {os.cpu_count()} CPUs, load average {_load()}")
-    print(f"{len(runs)} runs ({args.samples} samples of two-link-random x {len(sweep.schemes)} schemes), "
-          f"{args.repeat} repeats, cases interleaved")
+    print(
+        f"{len(runs)} runs ({args.samples} samples of two-link-random x {len(sweep.schemes)} schemes), "
+        f"{args.repeat} repeats, cases interleaved"
+    )
     pool = FMUPool(ensure_fmus(sweep.robot))
     warm_up = dataclasses.replace(sweep, samples=1)
     out = Path(tempfile.mkdtemp(prefix="drrac-bench-sweep-"))
@@ -85,8 +87,9 @@ def main(argv: list[str] | None = None) -> int:
             address = cluster.scheduler_address
             run_sweep(warm_up, out / str(next(count)), scheduler=address, progress=False, log=lambda text: None)
             t0, cpu0 = time.perf_counter(), time.process_time()
-            rows = run_sweep(sweep, out / str(next(count)), scheduler=address, progress=False,
-                             log=lambda text: None).rows
+            rows = run_sweep(
+                sweep, out / str(next(count)), scheduler=address, progress=False, log=lambda text: None
+            ).rows
             elapsed = time.perf_counter() - t0
             cores[w].append((sum(r["cpu_time"] for r in rows) / elapsed, (time.process_time() - cpu0) / elapsed))
         if check:
@@ -102,14 +105,16 @@ def main(argv: list[str] | None = None) -> int:
     serial = [run_metrics(r.scenario, r.scheme) for r in runs]
     for w in sizes:
         sweep_on(w, check=True)
-    cases = {"serial, fresh instances": lambda: timed(lambda: [run_metrics(r.scenario, r.scheme) for r in runs]),
-             "serial, pooled instances": lambda: timed(lambda: [run_metrics(r.scenario, r.scheme, pool) for r in runs])}
+    cases = {
+        "serial, fresh instances": lambda: timed(lambda: [run_metrics(r.scenario, r.scheme) for r in runs]),
+        "serial, pooled instances": lambda: timed(lambda: [run_metrics(r.scenario, r.scheme, pool) for r in runs]),
+    }
     cases.update({f"sweep on {w} local worker(s)": (lambda w=w: sweep_on(w)) for w in sizes})
     names = list(cases)
     seconds: dict[str, list[float]] = {n: [] for n in names}
     loads = []
     for rep in range(args.repeat):
-        for name in names[rep % len(names):] + names[:rep % len(names)]:
+        for name in names[rep % len(names) :] + names[: rep % len(names)]:
             seconds[name].append(cases[name]())
         loads.append(os.getloadavg()[0])
     print(f"local clusters started in {spread(np.array(started), '.1f')} s (not in the times below)")
@@ -121,8 +126,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:<32} {spread(rate, '.2f'):<30} {spread(base / np.array(seconds[name]), '.2f')}")
     for w in sizes:
         used = np.array(cores[w][1:])  # the timed sweeps (the first one was the check)
-        print(f"sweep on {w} worker(s): the runs kept {spread(used[:, 0], '.2f')} cores busy, this process "
-              f"(client and scheduler) {spread(used[:, 1], '.2f')}")
+        print(
+            f"sweep on {w} worker(s): the runs kept {spread(used[:, 0], '.2f')} cores busy, this process "
+            f"(client and scheduler) {spread(used[:, 1], '.2f')}"
+        )
     sc, scheme = runs[2].scenario, runs[2].scheme  # one DRRAC run, broken down in CPU time (robust to load)
     t0 = time.process_time()
     for _ in range(5):
@@ -132,8 +139,10 @@ def main(argv: list[str] | None = None) -> int:
     for _ in range(5):
         run.summary()
     t_sum = (time.process_time() - t0) / 5
-    print(f"\none pooled run of {len(run.result)} samples, CPU time: co-simulation {t_run * 1e3:.1f} ms, summary "
-          f"{t_sum * 1e3:.1f} ms (drrac_ctrl.summary: a Jacobian and an SVD per sample in numpy)")
+    print(
+        f"\none pooled run of {len(run.result)} samples, CPU time: co-simulation {t_run * 1e3:.1f} ms, summary "
+        f"{t_sum * 1e3:.1f} ms (drrac_ctrl.summary: a Jacobian and an SVD per sample in numpy)"
+    )
     pool.close()
     return 0
 

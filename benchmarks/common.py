@@ -5,6 +5,7 @@ is timed once per repeat, the cases taking turns within the repeat (in a rotated
 between two cases is formed per repeat before its median is taken: both sides of a ratio saw the same
 load. Absolute times are reported as the median over the repeats with their spread (min .. max).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,11 @@ def parse_args(description: str, argv: list[str] | None = None) -> Options:
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--repeat", type=int, default=None, help="timed repeats of every case (default 7, --quick 3)")
     parser.add_argument("--quick", action="store_true", help="fewer repeats, shorter blocks and runs (a smoke test)")
-    parser.add_argument("--fmu-dir", default=None,
-                        help="folder to build the FMUs into (default: the cache of drrac_ctrl.fmu.ensure_fmus)")
+    parser.add_argument(
+        "--fmu-dir",
+        default=None,
+        help="folder to build the FMUs into (default: the cache of drrac_ctrl.fmu.ensure_fmus)",
+    )
     args = parser.parse_args(argv)
     repeat = args.repeat if args.repeat is not None else (3 if args.quick else 7)
     if repeat < 1:
@@ -60,8 +64,10 @@ def print_environment(opts: Options) -> None:
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"{time.strftime('%Y-%m-%d')}, {cpu_name()}, {os.cpu_count()} CPUs, load average {load}")
     print(f"python {platform.python_version()}, numpy {np.__version__}, fmpy {fmpy.__version__}")
-    print(f"{opts.repeat} repeats of ~{opts.block:g} s per case, cases interleaved; "
-          "times: median [min .. max] over the repeats")
+    print(
+        f"{opts.repeat} repeats of ~{opts.block:g} s per case, cases interleaved; "
+        "times: median [min .. max] over the repeats"
+    )
 
 
 @dataclass(frozen=True)
@@ -98,7 +104,7 @@ def measure(cases: Mapping[str, Callable[[], Any] | Fresh], repeat: int, block: 
     names = list(cases)
     times: dict[str, list[float]] = {name: [] for name in names}
     for r in range(repeat):
-        for name in names[r % len(names):] + names[: r % len(names)]:
+        for name in names[r % len(names) :] + names[: r % len(names)]:
             times[name].append(_seconds_per_call(cases[name], numbers[name]))
     return {name: np.array(t) for name, t in times.items()}
 

@@ -1,4 +1,5 @@
 """The ``drrac`` command: list and run the paper's scenarios, build the FMUs, export an SSP archive."""
+
 from __future__ import annotations
 
 import argparse
@@ -61,8 +62,9 @@ def _schemes(text: str) -> list[str]:
     schemes = [s.strip().upper() for s in text.split(",") if s.strip()]
     bad = [s for s in schemes if s not in SCHEMES]
     if bad or not schemes:
-        raise argparse.ArgumentTypeError(f"schemes must be a comma-separated list of {', '.join(SCHEMES)} "
-                                         f"(any case), got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"schemes must be a comma-separated list of {', '.join(SCHEMES)} (any case), got {text!r}"
+        )
     return schemes
 
 
@@ -100,9 +102,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="drrac",
         description="Damped-rate resolved-acceleration control (DRRAC) of robot arms near singularities: "
-                    "co-simulation of a controller FMU and a robot plant FMU, reproducing the paper's "
-                    "two-link simulations and PUMA 560 experiments.",
-        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "co-simulation of a controller FMU and a robot plant FMU, reproducing the paper's "
+        "two-link simulations and PUMA 560 experiments.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"drrac {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -111,104 +114,196 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="list the scenarios", description="List the scenarios shipped with drrac.")
 
     run = sub.add_parser(
-        "run", help="run a scenario with one or more schemes",
+        "run",
+        help="run a scenario with one or more schemes",
         description="Run a scenario as a co-simulation (setpoint -> controller -> plant, Gauss-Seidel, one step "
-                    "per sampling period) with each scheme, and print a summary: when the arm first reaches "
-                    "the singular configuration, how often it passes through it, the final error and joint "
-                    "speeds, and how far joints 4 and 6 travelled. The FMUs are built on first use.",
-        epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "per sampling period) with each scheme, and print a summary: when the arm first reaches "
+        "the singular configuration, how often it passes through it, the final error and joint "
+        "speeds, and how far joints 4 and 6 travelled. The FMUs are built on first use.",
+        epilog=RUN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     run.add_argument("scenario", metavar="SCENARIO", help="scenario name (see `drrac list`) or a .toml file")
-    run.add_argument("--scheme", type=_schemes, default=None, metavar="S[,S...]",
-                     help="schemes to run: rac, darac, drrac, vrrac (default: the scenario's, darac,drrac)")
-    run.add_argument("--stop-time", type=_positive, default=None, metavar="T",
-                     help="simulated time in s, rounded up to a whole number of sampling periods "
-                          "(default: the scenario's)")
-    run.add_argument("--plot", type=Path, default=None, metavar="DIR",
-                     help="write DIR/SCENARIO.png, the schemes side by side")
-    run.add_argument("--csv", type=Path, default=None, metavar="FILE",
-                     help="write the recorded variables; with several schemes FILE-SCHEME.csv each")
-    run.add_argument("--reference", action="store_true",
-                     help="use the numpy reference controller and plant instead of the FMUs")
-    run.add_argument("--controller", choices=("fmu", "reference"), default=None,
-                     help="controller implementation (default: fmu)")
-    run.add_argument("--plant", choices=("fmu", "reference", "ideal"), default=None,
-                     help="plant: the FMU or numpy reference of the dynamics (eq. 3), or ideal computed torque "
-                          "q'' = q''* (eq. 5) (default: the scenario's)")
-    run.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
-                     help="build/find the FMUs in DIR (FMI 3.0: DIR/fmi3; default: a cache under ~/.cache/drrac)")
-    run.add_argument("--fmi", type=int, choices=(2, 3), default=2,
-                     help="FMI version of the FMUs (default: %(default)s; both give the same results)")
-    run.add_argument("--payload", type=_kilograms, default=None, metavar="KG",
-                     help="a payload of KG kg at the tool point that the plant carries and the controller does not "
-                          "know (the plant's payload_mass)")
+    run.add_argument(
+        "--scheme",
+        type=_schemes,
+        default=None,
+        metavar="S[,S...]",
+        help="schemes to run: rac, darac, drrac, vrrac (default: the scenario's, darac,drrac)",
+    )
+    run.add_argument(
+        "--stop-time",
+        type=_positive,
+        default=None,
+        metavar="T",
+        help="simulated time in s, rounded up to a whole number of sampling periods (default: the scenario's)",
+    )
+    run.add_argument(
+        "--plot", type=Path, default=None, metavar="DIR", help="write DIR/SCENARIO.png, the schemes side by side"
+    )
+    run.add_argument(
+        "--csv",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the recorded variables; with several schemes FILE-SCHEME.csv each",
+    )
+    run.add_argument(
+        "--reference", action="store_true", help="use the numpy reference controller and plant instead of the FMUs"
+    )
+    run.add_argument(
+        "--controller", choices=("fmu", "reference"), default=None, help="controller implementation (default: fmu)"
+    )
+    run.add_argument(
+        "--plant",
+        choices=("fmu", "reference", "ideal"),
+        default=None,
+        help="plant: the FMU or numpy reference of the dynamics (eq. 3), or ideal computed torque "
+        "q'' = q''* (eq. 5) (default: the scenario's)",
+    )
+    run.add_argument(
+        "--fmu-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="build/find the FMUs in DIR (FMI 3.0: DIR/fmi3; default: a cache under ~/.cache/drrac)",
+    )
+    run.add_argument(
+        "--fmi",
+        type=int,
+        choices=(2, 3),
+        default=2,
+        help="FMI version of the FMUs (default: %(default)s; both give the same results)",
+    )
+    run.add_argument(
+        "--payload",
+        type=_kilograms,
+        default=None,
+        metavar="KG",
+        help="a payload of KG kg at the tool point that the plant carries and the controller does not "
+        "know (the plant's payload_mass)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
-    build = sub.add_parser("build", help="build the controller and plant FMUs",
-                           description="Build DRRAC_<robot>.fmu (controller) and <robot>.fmu (plant) for each "
-                                       "robot: FMI 2.0 into DIR, FMI 3.0 into DIR/fmi3.")
-    build.add_argument("--robot", action="append", metavar="NAME|FILE.toml",
-                       help="robot to build (repeatable; default: all built-in robots)")
-    build.add_argument("--out", type=Path, default=Path("build/fmu"), metavar="DIR",
-                       help="output folder (default: %(default)s)")
-    build.add_argument("--fmi", type=int, choices=(2, 3), action="append",
-                       help="FMI version to build (repeatable: --fmi 2 --fmi 3 builds both; default: 2)")
+    build = sub.add_parser(
+        "build",
+        help="build the controller and plant FMUs",
+        description="Build DRRAC_<robot>.fmu (controller) and <robot>.fmu (plant) for each "
+        "robot: FMI 2.0 into DIR, FMI 3.0 into DIR/fmi3.",
+    )
+    build.add_argument(
+        "--robot",
+        action="append",
+        metavar="NAME|FILE.toml",
+        help="robot to build (repeatable; default: all built-in robots)",
+    )
+    build.add_argument(
+        "--out", type=Path, default=Path("build/fmu"), metavar="DIR", help="output folder (default: %(default)s)"
+    )
+    build.add_argument(
+        "--fmi",
+        type=int,
+        choices=(2, 3),
+        action="append",
+        help="FMI version to build (repeatable: --fmi 2 --fmi 3 builds both; default: 2)",
+    )
 
-    ssp = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive",
-                         description="Write the scenario's controller and plant FMUs, their connections and "
-                                     "parameter values (resources/parameters.ssv) as an SSP 1.0 archive. "
-                                     "FMPy's SSP simulator steps the components Jacobi-style, so its results "
-                                     "equal `Master.run(ordering='jacobi', initial_inputs='zero')`, not `drrac run` "
-                                     "(see drrac_ctrl/ssp.py).")
+    ssp = sub.add_parser(
+        "export-ssp",
+        help="write a scenario as an SSP 1.0 archive",
+        description="Write the scenario's controller and plant FMUs, their connections and "
+        "parameter values (resources/parameters.ssv) as an SSP 1.0 archive. "
+        "FMPy's SSP simulator steps the components Jacobi-style, so its results "
+        "equal `Master.run(ordering='jacobi', initial_inputs='zero')`, not `drrac run` "
+        "(see drrac_ctrl/ssp.py).",
+    )
     ssp.add_argument("scenario", metavar="SCENARIO", help="scenario name or .toml file (step setpoints only)")
     ssp.add_argument("file", type=Path, metavar="FILE", help="archive to write (.ssp)")
-    ssp.add_argument("--scheme", type=lambda t: _schemes(t)[0], default="DRRAC", metavar="S",
-                     help="scheme set in the archive (default: DRRAC)")
-    ssp.add_argument("--stop-time", type=_positive, default=None, metavar="T",
-                     help="default experiment stop time in s, rounded up to a whole number of sampling periods "
-                          "(default: the scenario's)")
+    ssp.add_argument(
+        "--scheme",
+        type=lambda t: _schemes(t)[0],
+        default="DRRAC",
+        metavar="S",
+        help="scheme set in the archive (default: DRRAC)",
+    )
+    ssp.add_argument(
+        "--stop-time",
+        type=_positive,
+        default=None,
+        metavar="T",
+        help="default experiment stop time in s, rounded up to a whole number of sampling periods "
+        "(default: the scenario's)",
+    )
     ssp.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR", help="where to build/find the FMUs")
     gains = sub.add_parser(
-        "gains", help="analyse the sampled control loop of a set of gains",
+        "gains",
+        help="analyse the sampled control loop of a set of gains",
         description="With ideal computed torque every task axis is a double integrator under sampled PD control "
-                    "(zero-order hold at Ts). Print, without and with one sample of computation delay, the "
-                    "largest closed-loop pole radius max |z| (below 1: stable), the smallest damping ratio zeta, "
-                    "the natural frequency of the dominant pole, the gain margin GM in dB (how far the loop gain "
-                    "may rise before the loop goes unstable; negative: unstable already) and the phase margin PM "
-                    "in degrees, and say when the gains are too high for the sampling period. Give a scenario, "
-                    "or --kp/--kd (or --wn) and --ts.",
+        "(zero-order hold at Ts). Print, without and with one sample of computation delay, the "
+        "largest closed-loop pole radius max |z| (below 1: stable), the smallest damping ratio zeta, "
+        "the natural frequency of the dominant pole, the gain margin GM in dB (how far the loop gain "
+        "may rise before the loop goes unstable; negative: unstable already) and the phase margin PM "
+        "in degrees, and say when the gains are too high for the sampling period. Give a scenario, "
+        "or --kp/--kd (or --wn) and --ts.",
     )
-    gains.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
-                       help="scenario name or .toml file whose controller gains to analyse")
+    gains.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        nargs="?",
+        default=None,
+        help="scenario name or .toml file whose controller gains to analyse",
+    )
     gains.add_argument("--kp", type=float, default=None, help="proportional gain [1/s^2]")
     gains.add_argument("--kd", type=float, default=None, help="derivative gain [1/s]")
-    gains.add_argument("--wn", type=float, default=None,
-                       help="natural frequency [rad/s] of the critically damped design kp = wn^2, kd = 2 wn")
-    gains.add_argument("--ts", type=_positive, default=None, metavar="TS",
-                       help="sampling period in s (default: the scenario's, else 0.003)")
+    gains.add_argument(
+        "--wn",
+        type=float,
+        default=None,
+        help="natural frequency [rad/s] of the critically damped design kp = wn^2, kd = 2 wn",
+    )
+    gains.add_argument(
+        "--ts",
+        type=_positive,
+        default=None,
+        metavar="TS",
+        help="sampling period in s (default: the scenario's, else 0.003)",
+    )
     _add_sweep_parser(sub)
     return parser
 
 
 def _add_sweep_parser(sub) -> None:
     sweep = sub.add_parser(
-        "sweep", help="run many variations of a scenario on a dask cluster into one table",
+        "sweep",
+        help="run many variations of a scenario on a dask cluster into one table",
         description="Run a sweep file's runs (a base scenario with grids and seeded random draws of targets, "
-                    "starts, controller parameters and plant switches, times each scheme) as co-simulations on "
-                    "dask.distributed: a local cluster of one worker process per core, or an existing cluster. "
-                    "Writes DIR/results.csv (as runs finish) and DIR/results.parquet, one row per run with its "
-                    "parameters and metrics; prints the median and percentiles of the metrics per scheme "
-                    "(DIR/summary.md) and plots them (DIR/*.png).",
-        epilog=SWEEP_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        "starts, controller parameters and plant switches, times each scheme) as co-simulations on "
+        "dask.distributed: a local cluster of one worker process per core, or an existing cluster. "
+        "Writes DIR/results.csv (as runs finish) and DIR/results.parquet, one row per run with its "
+        "parameters and metrics; prints the median and percentiles of the metrics per scheme "
+        "(DIR/summary.md) and plots them (DIR/*.png).",
+        epilog=SWEEP_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sweep.add_argument("spec", metavar="SPEC", help="sweep name (shipped: two-link-random) or a .toml file")
-    sweep.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="worker processes of the local cluster (default: one per core)")
-    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="run on the existing cluster whose scheduler is at ADDRESS (tcp://HOST:PORT)")
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per core)",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on the existing cluster whose scheduler is at ADDRESS (tcp://HOST:PORT)",
+    )
     sweep.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: results/NAME)")
     sweep.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default: 2)")
-    sweep.add_argument("--resume", action="store_true",
-                       help="go on with the sweep in DIR: run only what is not in its table")
+    sweep.add_argument(
+        "--resume", action="store_true", help="go on with the sweep in DIR: run only what is not in its table"
+    )
     sweep.add_argument("--no-progress", action="store_true", help="no progress on stderr")
 
 
@@ -243,14 +338,18 @@ def _cmd_gains(args) -> int:
     from .gains import analyse
 
     sets = _gain_sets(args)
-    print(f"{'axes':<12} {'kp':>8} {'kd':>7} {'Ts [s]':>7} {'delay':>5} {'max |z|':>8} {'zeta':>6} "
-          f"{'wn [rad/s]':>10} {'GM [dB]':>7} {'PM [deg]':>8}  verdict")
+    print(
+        f"{'axes':<12} {'kp':>8} {'kd':>7} {'Ts [s]':>7} {'delay':>5} {'max |z|':>8} {'zeta':>6} "
+        f"{'wn [rad/s]':>10} {'GM [dB]':>7} {'PM [deg]':>8}  verdict"
+    )
     for label, kp, kd, Ts in sets:
         for delay in (0, 1):
             a = analyse(kp, kd, Ts, delay)
             gm_db = 20.0 * math.log10(a.gain_margin) if a.gain_margin > 0 else -math.inf
-            print(f"{label:<12} {kp:>8g} {kd:>7g} {Ts:>7g} {delay:>5d} {a.spectral_radius:>8.4f} {a.zeta:>6.3f} "
-                  f"{a.wn:>10.3g} {gm_db:>7.1f} {a.phase_margin:>8.2f}  {a.verdict}")
+            print(
+                f"{label:<12} {kp:>8g} {kd:>7g} {Ts:>7g} {delay:>5d} {a.spectral_radius:>8.4f} {a.zeta:>6.3f} "
+                f"{a.wn:>10.3g} {gm_db:>7.1f} {a.phase_margin:>8.2f}  {a.verdict}"
+            )
     if args.scenario is not None:
         _print_robust_joint(args, sets)
     return EXIT_OK
@@ -278,10 +377,14 @@ def _print_robust_joint(args, sets) -> None:
         print(f"{'joint':>7} {'j [kg m2]':>10} {'M_ii min':>9} {'M_ii max':>9} {'j/M_ii':>15}  verdict")
         for i in range(sc.robot.n):
             ok = a.low < a.ratio_min[i] and a.ratio_max[i] < a.high
-            print(f"{i + 1:>7} {a.j[i]:>10.4g} {a.m_min[i]:>9.4g} {a.m_max[i]:>9.4g} "
-                  f"{a.ratio_min[i]:>7.3f}..{a.ratio_max[i]:<6.3f}  {'ok' if ok else 'outside'}")
-        print(f"  coupled: the eigenvalues of M(q)^-1 diag(j) over the joint ranges lie in "
-              f"[{a.coupled[0]:.3f}, {a.coupled[1]:.3f}]")
+            print(
+                f"{i + 1:>7} {a.j[i]:>10.4g} {a.m_min[i]:>9.4g} {a.m_max[i]:>9.4g} "
+                f"{a.ratio_min[i]:>7.3f}..{a.ratio_max[i]:<6.3f}  {'ok' if ok else 'outside'}"
+            )
+        print(
+            f"  coupled: the eigenvalues of M(q)^-1 diag(j) over the joint ranges lie in "
+            f"[{a.coupled[0]:.3f}, {a.coupled[1]:.3f}]"
+        )
 
 
 def _cmd_list() -> int:
@@ -366,8 +469,12 @@ def _check_run_memory(scenario, schemes: list[str], args, plant: str | None) -> 
         one = f", or one scheme at a time (--scheme; then {stop * fraction * (n + 1) / 2:.3g} s fits)" if n > 1 else ""
         return f"use --stop-time {stop * fraction:.3g} or less{one}"
 
-    check_memory((n + 1) * per_run, f"the results of {n} run{'s' * (n > 1)} of {scenario.name} to {stop:g} s "
-                 f"({rows} rows of {per_run // (8 * rows)} numbers each)", fix)
+    check_memory(
+        (n + 1) * per_run,
+        f"the results of {n} run{'s' * (n > 1)} of {scenario.name} to {stop:g} s "
+        f"({rows} rows of {per_run // (8 * rows)} numbers each)",
+        fix,
+    )
 
 
 def _cmd_run(args) -> int:
@@ -396,8 +503,16 @@ def _cmd_run(args) -> int:
     for scheme in schemes:
         progress = _Progress(f"{scenario.name} {scheme}", not args.no_progress and sys.stderr.isatty())
         try:
-            run = run_scenario(scenario, scheme, controller=controller, plant=plant, stop_time=args.stop_time,
-                               fmu_dir=args.fmu_dir, progress=progress, fmi=args.fmi)
+            run = run_scenario(
+                scenario,
+                scheme,
+                controller=controller,
+                plant=plant,
+                stop_time=args.stop_time,
+                fmu_dir=args.fmu_dir,
+                progress=progress,
+                fmi=args.fmi,
+            )
         except KeyboardInterrupt as e:  # keep what is complete: the finished runs, and this one's rows so far
             interrupted = f"drrac: interrupted in {scheme}"
             if isinstance(e, SimulationInterrupted):
@@ -458,8 +573,11 @@ def _cmd_export_ssp(args) -> int:
     path = export_ssp(scenario, args.file, scheme=args.scheme, stop_time=args.stop_time, fmu_dir=args.fmu_dir)
     print(f"wrote {path}")
     if scenario.plant_model == "ideal":
-        print(f"note: {scenario.name} runs with ideal computed torque by default; the archive holds the plant "
-              "FMU (eq. 3) instead", file=sys.stderr)
+        print(
+            f"note: {scenario.name} runs with ideal computed torque by default; the archive holds the plant "
+            "FMU (eq. 3) instead",
+            file=sys.stderr,
+        )
     return EXIT_OK
 
 
@@ -484,8 +602,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "sweep":
             from .sweeps.command import sweep_command
 
-            return sweep_command(args.spec, workers=args.workers, scheduler=args.scheduler, out=args.out,
-                                 resume=args.resume, progress=not args.no_progress, fmi=args.fmi)
+            return sweep_command(
+                args.spec,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                out=args.out,
+                resume=args.resume,
+                progress=not args.no_progress,
+                fmi=args.fmi,
+            )
         return _cmd_export_ssp(args)
     except BrokenPipeError:  # the reader went away (`drrac run ... | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the exit flush does not fail too

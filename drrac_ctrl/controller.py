@@ -10,6 +10,7 @@ with rho = rho(sigma_min) of eq. (28). The task rows of [v; omega] come from the
 (``robot.tasks``): rows 0-2 are position rows (eps_r = r_d - r), rows 3-5 orientation rows
 (eps_e = f(theta) u of R_d R^T). The output is held between samples (zero-order hold, period Ts).
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,17 @@ from plant.robot import Robot
 from .gains import LoopAnalysis, check_gains, check_robust_joint
 from .joint import JOINT_CONTROLS, JointMemory, default_joint_inertia, robust_torque
 from .laws import (
-    SCHEMES, VelocityReference, damping, feedback_velocity, lm_damping, posture_acceleration, reference_acceleration,
-    reference_rate, slow_pole, solve, step_damping,
+    SCHEMES,
+    VelocityReference,
+    damping,
+    feedback_velocity,
+    lm_damping,
+    posture_acceleration,
+    reference_acceleration,
+    reference_rate,
+    slow_pole,
+    solve,
+    step_damping,
 )
 from .orientation import ORIENTATION_FORMS, orientation_error, quat_to_rot, rotation_angle
 
@@ -65,40 +75,66 @@ class ControllerParams:
     on (:mod:`drrac_ctrl.laws`), which moves only a redundant arm (more joints than task rows).
     """
 
-    scheme: str = parameter("DRRAC", "resolution scheme of q''* (RAC eq. 6, DARAC eq. 12, DRRAC eqs. 24-26, "
-                            "VRRAC: eq. 20 damped towards a resolved rate)", items=SCHEMES)
-    Ts: float = parameter(0.003, "sampling period; also the dt of DRRAC (eq. 23) and VRRAC", unit="s", min=0.0,
-                          min_open=True)
+    scheme: str = parameter(
+        "DRRAC",
+        "resolution scheme of q''* (RAC eq. 6, DARAC eq. 12, DRRAC eqs. 24-26, "
+        "VRRAC: eq. 20 damped towards a resolved rate)",
+        items=SCHEMES,
+    )
+    Ts: float = parameter(
+        0.003, "sampling period; also the dt of DRRAC (eq. 23) and VRRAC", unit="s", min=0.0, min_open=True
+    )
     task: str = parameter("position", "controlled task: rows of [v; omega] (robot description)", items=TASKS)
     kp_pos: float = parameter(64.0, "proportional gain K_P of the position rows (eq. 6)", unit="1/s2", min=0.0)
     kd_pos: float = parameter(16.0, "derivative gain K_D of the position rows (eq. 6)", unit="1/s", min=0.0)
-    kp_ori: float = parameter(64.0, "proportional gain K_P of the orientation rows (eq. 6)", unit="1/s2",
-                              min=0.0)
+    kp_ori: float = parameter(64.0, "proportional gain K_P of the orientation rows (eq. 6)", unit="1/s2", min=0.0)
     kd_ori: float = parameter(16.0, "derivative gain K_D of the orientation rows (eq. 6)", unit="1/s", min=0.0)
-    rho_max: float = parameter(0.02, "damping peak rho_max of eq. (28), in the unit of the singular values",
-                               unit="1", min=0.0)
+    rho_max: float = parameter(
+        0.02, "damping peak rho_max of eq. (28), in the unit of the singular values", unit="1", min=0.0
+    )
     sigma_0: float = parameter(0.02, "singular value sigma_0 of eq. (28) where the damping peaks", unit="1")
-    rho_width: float = parameter(1250.0, "width factor of eq. (28): rho = rho_max exp(-rho_width (sigma_min - "
-                                 "sigma_0)^2)", unit="1", min=0.0)
-    beta: float = parameter(0.2, "VRRAC: weight beta/dt of |q' + dt q''* - q'_ref| in its eq. (20), the damping of "
-                            "the acceleration solve", unit="1", min=0.0, min_open=True)
-    k_mu: float = parameter(0.1, "VRRAC: Levenberg-Marquardt damping of the feedback in q'_ref, mu^2 = k_mu "
-                            "|eps|^2", unit="1", min=0.0, min_open=True)
+    rho_width: float = parameter(
+        1250.0, "width factor of eq. (28): rho = rho_max exp(-rho_width (sigma_min - sigma_0)^2)", unit="1", min=0.0
+    )
+    beta: float = parameter(
+        0.2,
+        "VRRAC: weight beta/dt of |q' + dt q''* - q'_ref| in its eq. (20), the damping of the acceleration solve",
+        unit="1",
+        min=0.0,
+        min_open=True,
+    )
+    k_mu: float = parameter(
+        0.1,
+        "VRRAC: Levenberg-Marquardt damping of the feedback in q'_ref, mu^2 = k_mu |eps|^2",
+        unit="1",
+        min=0.0,
+        min_open=True,
+    )
     v_max: float = parameter(0.0, "speed limit of the position rows (eqs. 37-38); 0 = off", unit="m/s", min=0.0)
-    omega_max: float = parameter(0.0, "angular speed limit of the orientation rows (eqs. 37-38 on eps_e); 0 = off",
-                                 unit="rad/s", min=0.0)
-    ori_error: str = parameter("theta", "orientation error form f(theta) of eps_e = f(theta) u",
-                               items=ORIENTATION_FORMS)
-    posture: bool = parameter(False, "posture task in the null space of the task: q''_0 = kp_posture (q_c - q) - "
-                              "kd_posture q' centring the joints (q_c the middle of their ranges), projected")
+    omega_max: float = parameter(
+        0.0, "angular speed limit of the orientation rows (eqs. 37-38 on eps_e); 0 = off", unit="rad/s", min=0.0
+    )
+    ori_error: str = parameter(
+        "theta", "orientation error form f(theta) of eps_e = f(theta) u", items=ORIENTATION_FORMS
+    )
+    posture: bool = parameter(
+        False,
+        "posture task in the null space of the task: q''_0 = kp_posture (q_c - q) - "
+        "kd_posture q' centring the joints (q_c the middle of their ranges), projected",
+    )
     kp_posture: float = parameter(16.0, "proportional gain of the posture task", unit="1/s2", min=0.0)
     kd_posture: float = parameter(8.0, "derivative gain of the posture task", unit="1/s", min=0.0)
-    joint_control: str = parameter("computed_torque", "joint-space layer from q''* to the torque",
-                                   items=JOINT_CONTROLS)
+    joint_control: str = parameter("computed_torque", "joint-space layer from q''* to the torque", items=JOINT_CONTROLS)
     joint_inertia: np.ndarray | None = parameter(
-        None, "inertia j_{i} of joint {i} in robust joint control (default: the smallest M_ii(q) over the joint "
-        "ranges, armature included)", unit="kg.m2", min=0.0, min_open=True, per_joint=True,
-        robot_default=default_joint_inertia)
+        None,
+        "inertia j_{i} of joint {i} in robust joint control (default: the smallest M_ii(q) over the joint "
+        "ranges, armature included)",
+        unit="kg.m2",
+        min=0.0,
+        min_open=True,
+        per_joint=True,
+        robot_default=default_joint_inertia,
+    )
     gravity: bool = parameter(True, "computed torque (eq. 4) includes gravity")
     friction: bool = parameter(True, "computed torque (eq. 4) includes friction")
     armature: bool = parameter(True, "computed torque (eq. 4) includes the motor armature in M")
@@ -143,8 +179,7 @@ def check_controller_gains(robot: Robot, params: ControllerParams) -> dict[str, 
         gains.append((params.kp_ori, params.kd_ori))
         analysis["orientation"] = check_gains(params.kp_ori, params.kd_ori, params.Ts, what="orientation")
     if params.joint_control == "robust_independent":
-        analysis["joints"] = check_robust_joint(robot, joint_inertia(robot, params), gains, params.Ts,
-                                                params.scheme)
+        analysis["joints"] = check_robust_joint(robot, joint_inertia(robot, params), gains, params.Ts, params.scheme)
     return analysis
 
 
@@ -249,7 +284,16 @@ class SampledController:
             ori_err = rotation_angle(R, R_d)
 
         a_star = reference_acceleration(
-            J, jdqd, qd, eps, self.kp, self.kd, xdd_d=xdd_d, xd_d=xd_d, v_max=p.v_max, omega_max=p.omega_max,
+            J,
+            jdqd,
+            qd,
+            eps,
+            self.kp,
+            self.kd,
+            xdd_d=xdd_d,
+            xd_d=xd_d,
+            v_max=p.v_max,
+            omega_max=p.omega_max,
             position=self.position,
         )
         posture = posture_acceleration(q, qd, self.q_centre, p.kp_posture, p.kd_posture) if p.posture else None
@@ -265,21 +309,32 @@ class SampledController:
             )
             qdd_est = np.zeros(n)
         return ControllerOutput(
-            tau=tau, qdd_cmd=qdd, r=r, R=R, pos_err=float(np.linalg.norm(eps_r)), ori_err=ori_err,
-            sigma=svd.s.copy(), sigma_min=svd.sigma_min, rho=rho, deg_velocity=svd.components(qd),
-            a_star=a_star, qdd_est=qdd_est,
+            tau=tau,
+            qdd_cmd=qdd,
+            r=r,
+            R=R,
+            pos_err=float(np.linalg.norm(eps_r)),
+            ori_err=ori_err,
+            sigma=svd.s.copy(),
+            sigma_min=svd.sigma_min,
+            rho=rho,
+            deg_velocity=svd.components(qd),
+            a_star=a_star,
+            qdd_est=qdd_est,
         )
 
     def _velocity_reference(self, q: np.ndarray, eps: np.ndarray, xd_d: np.ndarray) -> VelocityReference:
         """VRRAC's beta and q'_ref (laws.feedback_velocity, lm_damping, step_damping, reference_rate)."""
         p = self.params
-        x_fb = feedback_velocity(eps, slow_pole(self.kp, self.kd), v_max=p.v_max, omega_max=p.omega_max,
-                                 position=self.position)
+        x_fb = feedback_velocity(
+            eps, slow_pole(self.kp, self.kd), v_max=p.v_max, omega_max=p.omega_max, position=self.position
+        )
 
         def rate(svd, rho: float) -> np.ndarray:
             h_m = jdot_qd(self.robot, q, svd.Vt[self.rows.size - 1])[self.rows]
-            return reference_rate(svd, xd_d, x_fb, rho, lm_damping(svd, eps, p.k_mu),
-                                  step_damping(svd, xd_d + x_fb, h_m, p.Ts))
+            return reference_rate(
+                svd, xd_d, x_fb, rho, lm_damping(svd, eps, p.k_mu), step_damping(svd, xd_d + x_fb, h_m, p.Ts)
+            )
 
         return VelocityReference(p.beta, rate)
 

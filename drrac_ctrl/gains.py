@@ -30,6 +30,7 @@ is a few lines of numpy: ``drrac run`` checks the gains of every run without imp
 (with scipy.signal and matplotlib behind it, about a second). :func:`sampled_loop` gives the same loop as a
 python-control system for further analysis.
 """
+
 from __future__ import annotations
 
 import functools
@@ -206,9 +207,19 @@ def analyse(kp: float, kd: float, Ts: float, delay_samples: int = 0) -> LoopAnal
     if math.sqrt(kp) * Ts > WN_TS_MAX:
         problems.append(f"too fast for the sampling (sqrt(kp) Ts = {math.sqrt(kp) * Ts:.3g} > {WN_TS_MAX})")
     return LoopAnalysis(
-        kp=float(kp), kd=float(kd), Ts=float(Ts), delay_samples=int(delay_samples), poles=poles,
-        spectral_radius=radius, pole_wn=wn, pole_zeta=zeta, zeta=zeta_min, wn=float(wn[dominant]),
-        gain_margin=float(gm), phase_margin=float(pm), stable=stable,
+        kp=float(kp),
+        kd=float(kd),
+        Ts=float(Ts),
+        delay_samples=int(delay_samples),
+        poles=poles,
+        spectral_radius=radius,
+        pole_wn=wn,
+        pole_zeta=zeta,
+        zeta=zeta_min,
+        wn=float(wn[dominant]),
+        gain_margin=float(gm),
+        phase_margin=float(pm),
+        stable=stable,
         verdict="ok" if not problems else "; ".join(problems),
     )
 
@@ -275,7 +286,7 @@ def _robust_controller(ratio: float, kp: float, kv: float, Ts: float, ny: int):
     """(A, B, C, D) of the robust joint controller with the outer law u = -kp q - kv q' on the outputs y of
     :func:`_zoh_joint`: memory x = [tau(k-1); q'(k-1)], output tau(k)."""
     j = float(ratio)
-    D = np.array([[-j * kp, -j * (kv + 1.0 / Ts)]])[:, 2 - ny:]
+    D = np.array([[-j * kp, -j * (kv + 1.0 / Ts)]])[:, 2 - ny :]
     B = np.zeros((2, ny))
     B[0], B[1, ny - 1] = D[0], 1.0
     return np.array([[1.0, j / Ts], [0.0, 0.0]]), B, np.array([[1.0, j / Ts]]), D
@@ -296,7 +307,7 @@ def robust_joint_loop(ratio: float, kp: float, kv: float, Ts: float) -> control.
     return control.feedback(plant, ctrl, sign=1)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _plant_matrices(kp: float, Ts: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     plant = _zoh_joint(kp, Ts)
     return np.asarray(plant.A), np.asarray(plant.B), np.asarray(plant.C)
@@ -311,7 +322,7 @@ def _radius(ratio: float, kp: float, kv: float, Ts: float) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def robust_ratio_range(kp: float, kv: float, Ts: float) -> tuple[float, float]:
     """(lowest, highest) j/m for which :func:`robust_joint_loop` is stable (spectral radius < 1).
 
@@ -328,13 +339,15 @@ def robust_ratio_range(kp: float, kv: float, Ts: float) -> tuple[float, float]:
 
     def edge(a: float, b: float) -> float:
         return brentq(lambda r: _radius(r, kp, kv, Ts) - 1.0, a, b, xtol=1e-9)
+
     low = 0.0 if first == 0 else edge(grid[first - 1], grid[first])
     high = grid[-1] if last == len(grid) - 1 else edge(grid[last], grid[last + 1])
     return low, high
 
 
-def analyse_robust_joint(robot, j: np.ndarray, gains: list[tuple[float, float]], Ts: float,
-                         scheme: str = "DRRAC") -> RobustJointAnalysis:
+def analyse_robust_joint(
+    robot, j: np.ndarray, gains: list[tuple[float, float]], Ts: float, scheme: str = "DRRAC"
+) -> RobustJointAnalysis:
     """The ratios j_i / M_ii(q) over the joint ranges against the stable range of each outer channel.
 
     ``gains``: the (kp, kd) of the task's PD axes; DRRAC adds its rate-damping channel u = -q'/Ts.
@@ -344,8 +357,7 @@ def analyse_robust_joint(robot, j: np.ndarray, gains: list[tuple[float, float]],
     M = workspace_mass_matrices(robot)
     diag = np.diagonal(M, axis1=1, axis2=2)
     j = np.asarray(j, dtype=float)
-    channels = [(f"PD kp={kp:g} kd={kd:g}", kp, kd, *robust_ratio_range(kp, kd, Ts))
-                for kp, kd in dict.fromkeys(gains)]
+    channels = [(f"PD kp={kp:g} kd={kd:g}", kp, kd, *robust_ratio_range(kp, kd, Ts)) for kp, kd in dict.fromkeys(gains)]
     if scheme == "DRRAC":
         channels.append((RATE, 0.0, 1.0 / Ts, *robust_ratio_range(0.0, 1.0 / Ts, Ts)))
     low, high = max(c[3] for c in channels), min(c[4] for c in channels)
@@ -353,20 +365,40 @@ def analyse_robust_joint(robot, j: np.ndarray, gains: list[tuple[float, float]],
     r_min, r_max = j / m_max, j / m_min
     eig = np.array([np.linalg.eigvals(np.linalg.solve(Mk, np.diag(j))).real for Mk in M])
     bad = [i for i in range(robot.n) if not (r_min[i] > low and r_max[i] < high)]
-    verdict = "ok" if not bad else "; ".join(
-        f"joint {i + 1}: j/m in [{r_min[i]:.3g}, {r_max[i]:.3g}] leaves the stable range ({low:.4g}, {high:.4g})"
-        for i in bad)
+    verdict = (
+        "ok"
+        if not bad
+        else "; ".join(
+            f"joint {i + 1}: j/m in [{r_min[i]:.3g}, {r_max[i]:.3g}] leaves the stable range ({low:.4g}, {high:.4g})"
+            for i in bad
+        )
+    )
     return RobustJointAnalysis(
-        Ts=float(Ts), j=j, m_min=m_min, m_max=m_max, ratio_min=r_min, ratio_max=r_max, channels=tuple(channels),
-        low=low, high=high, coupled=(float(eig.min()), float(eig.max())), stable=not bad, verdict=verdict)
+        Ts=float(Ts),
+        j=j,
+        m_min=m_min,
+        m_max=m_max,
+        ratio_min=r_min,
+        ratio_max=r_max,
+        channels=tuple(channels),
+        low=low,
+        high=high,
+        coupled=(float(eig.min()), float(eig.max())),
+        stable=not bad,
+        verdict=verdict,
+    )
 
 
-def check_robust_joint(robot, j: np.ndarray, gains: list[tuple[float, float]], Ts: float,
-                       scheme: str = "DRRAC") -> RobustJointAnalysis:
+def check_robust_joint(
+    robot, j: np.ndarray, gains: list[tuple[float, float]], Ts: float, scheme: str = "DRRAC"
+) -> RobustJointAnalysis:
     """:func:`analyse_robust_joint`, emitting a :class:`GainWarning` when a joint leaves the stable range."""
     result = analyse_robust_joint(robot, j, gains, Ts, scheme)
     if not result.stable:
-        warnings.warn(f"robust joint control at Ts={Ts:g} s: {result.verdict}; choose joint_inertia j_i with "
-                      f"{result.low:.3g} < j_i / M_ii(q) < {result.high:.3g} over the workspace", GainWarning,
-                      stacklevel=2)
+        warnings.warn(
+            f"robust joint control at Ts={Ts:g} s: {result.verdict}; choose joint_inertia j_i with "
+            f"{result.low:.3g} < j_i / M_ii(q) < {result.high:.3g} over the workspace",
+            GainWarning,
+            stacklevel=2,
+        )
     return result

@@ -12,6 +12,7 @@ modelDescription.xml, its C variable table and the C parameter structs of the co
 the variables of the reference components (``drrac_ctrl.components``) and the README's interface
 section (``python -m drrac_ctrl.fmu.readme``). Value reference = position in the expanded list.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -133,8 +134,9 @@ class Scalar:
     depends: tuple[str, ...] | None  # names of the variables an output depends on (None: all)
 
 
-def parameter_rows(cls: type, c_field: Callable[[str], str], *,
-                   items: dict[str, Callable[[Robot], Choices]] | None = None) -> list[Row]:
+def parameter_rows(
+    cls: type, c_field: Callable[[str], str], *, items: dict[str, Callable[[Robot], Choices]] | None = None
+) -> list[Row]:
     """The rows of the parameters a dataclass declares (:func:`plant.parameters.parameter`).
 
     The kind follows the default: str an Enumeration of the declared items (or of ``items[name]``, per
@@ -144,13 +146,26 @@ def parameter_rows(cls: type, c_field: Callable[[str], str], *,
     rows = []
     for f, spec in declared(cls):
         kind = ENUMERATION if isinstance(f.default, str) else BOOLEAN if isinstance(f.default, bool) else REAL
-        start = spec.robot_default if f.default is None else tuple(f.default) if isinstance(f.default, tuple) \
-            else f.default
-        rows.append(Row(
-            f.name, kind, "parameter", "fixed", spec.description, c_field(f.name),
-            size=JOINTS if spec.per_joint else spec.size, unit=spec.unit, start=start, min=spec.min,
-            min_open=spec.min_open, max=spec.max, items=(items or {}).get(f.name, spec.items),
-        ))
+        start = (
+            spec.robot_default if f.default is None else tuple(f.default) if isinstance(f.default, tuple) else f.default
+        )
+        rows.append(
+            Row(
+                f.name,
+                kind,
+                "parameter",
+                "fixed",
+                spec.description,
+                c_field(f.name),
+                size=JOINTS if spec.per_joint else spec.size,
+                unit=spec.unit,
+                start=start,
+                min=spec.min,
+                min_open=spec.min_open,
+                max=spec.max,
+                items=(items or {}).get(f.name, spec.items),
+            )
+        )
     return rows
 
 
@@ -170,17 +185,30 @@ def _controller_field(name: str) -> str:
 
 _CONTROLLER_PARAMETERS = parameter_rows(ControllerParams, _controller_field, items={"task": robot_tasks})
 _STRICT_SAMPLING = Row(
-    "strict_sampling", BOOLEAN, "parameter", "fixed", "refuse a communication step that does not start at the "
+    "strict_sampling",
+    BOOLEAN,
+    "parameter",
+    "fixed",
+    "refuse a communication step that does not start at the "
     "sample instant it contains (steps must then divide Ts); off: a step holds its inputs into every sample "
-    "instant it contains", "strict_sampling", start=False)
+    "instant it contains",
+    "strict_sampling",
+    start=False,
+)
 
 #: The controller FMU (DRRAC_<Robot>.fmu), a sampled Co-Simulation FMU.
 CONTROLLER: list[Row] = [
     _in("q", "measured angle of joint {i}", JOINTS, "rad"),
     _in("qd", "measured velocity of joint {i}", JOINTS, "rad/s"),
     _in("r_d", "desired position of the controlled point, base {axis}", POSITION, "m"),
-    _in("quat_d", "desired orientation, unit quaternion (w, x, y, z), entry {axis}; used by tasks with "
-        "orientation rows", 4, "1", (1.0, 0.0, 0.0, 0.0), present=has_orientation),
+    _in(
+        "quat_d",
+        "desired orientation, unit quaternion (w, x, y, z), entry {axis}; used by tasks with orientation rows",
+        4,
+        "1",
+        (1.0, 0.0, 0.0, 0.0),
+        present=has_orientation,
+    ),
     _in("v_d", "desired velocity of the controlled point, base {axis}", POSITION, "m/s"),
     _in("a_d", "desired acceleration of the controlled point, base {axis}", POSITION, "m/s2"),
     _in("omega_d", "desired angular velocity, base {axis} (orientation rows only)", 3, "rad/s"),
@@ -190,8 +218,13 @@ CONTROLLER: list[Row] = [
     *[row for row in _CONTROLLER_PARAMETERS if row.name in MODEL_OPTIONS],
     _out("tau", "torque command of joint {i} (computed torque, eq. 4, or robust joint control)", "N.m", JOINTS),
     _out("qdd_cmd", "commanded acceleration q''* of joint {i}", "rad/s2", JOINTS),
-    _out("qdd_est", "robust joint control: the acceleration of joint {i} over the last sampling period, "
-         "(q'(k) - q'(k-1))/Ts (0 at the first sample and with computed torque)", "rad/s2", JOINTS),
+    _out(
+        "qdd_est",
+        "robust joint control: the acceleration of joint {i} over the last sampling period, "
+        "(q'(k) - q'(k-1))/Ts (0 at the first sample and with computed torque)",
+        "rad/s2",
+        JOINTS,
+    ),
     _out("r", "controlled point at the last sample, base {axis}", "m", 3),
     _out("pos_err", "|r_d - r| over the task's position rows", "m"),
     _out("ori_err", "rotation angle theta of R_d R^T (0 without orientation rows)", "rad"),
@@ -210,19 +243,45 @@ def _plant_field(name: str) -> str:
 _STATE = dict(causality="output", variability="continuous", type=REAL)
 #: The plant FMU (<Robot>.fmu): Co-Simulation (the core's RK4) and Model Exchange with states q, qd.
 PLANT: list[Row] = [
-    Row("tau", REAL, "input", "continuous", "torque command of joint {i}, held over a step", "tau", JOINTS, "N.m",
-        0.0),
+    Row("tau", REAL, "input", "continuous", "torque command of joint {i}, held over a step", "tau", JOINTS, "N.m", 0.0),
     Row("q", description="angle of joint {i}", c_field="q", size=JOINTS, unit="rad", depends=("q[i]",), **_STATE),
-    Row("qd", description="velocity of joint {i}", c_field="qd", size=JOINTS, unit="rad/s", derivative_of="q",
-        depends=("qd[i]",), **_STATE),
-    Row("r", description="controlled point (tool), base {axis}", c_field="r", size=3, unit="m", depends=("q",),
-        **_STATE),
-    Row("saturated", BOOLEAN, "output", "discrete", "torque saturation was active (Co-Simulation: in the last "
-        "step; Model Exchange: the saturation mode, which changes at events only)", "saturated", depends=("tau",)),
+    Row(
+        "qd",
+        description="velocity of joint {i}",
+        c_field="qd",
+        size=JOINTS,
+        unit="rad/s",
+        derivative_of="q",
+        depends=("qd[i]",),
+        **_STATE,
+    ),
+    Row(
+        "r", description="controlled point (tool), base {axis}", c_field="r", size=3, unit="m", depends=("q",), **_STATE
+    ),
+    Row(
+        "saturated",
+        BOOLEAN,
+        "output",
+        "discrete",
+        "torque saturation was active (Co-Simulation: in the last "
+        "step; Model Exchange: the saturation mode, which changes at events only)",
+        "saturated",
+        depends=("tau",),
+    ),
     *parameter_rows(InitialState, _plant_field),
     *parameter_rows(PlantOptions, _plant_field),
-    Row("der(qd)", REAL, "local", "continuous", "acceleration of joint {i}", "qdd", JOINTS, "rad/s2",
-        derivative_of="qd", element="der(qd[{i}])"),
+    Row(
+        "der(qd)",
+        REAL,
+        "local",
+        "continuous",
+        "acceleration of joint {i}",
+        "qdd",
+        JOINTS,
+        "rad/s2",
+        derivative_of="qd",
+        element="der(qd[{i}])",
+    ),
 ]
 
 TABLES: dict[str, list[Row]] = {"controller": CONTROLLER, "plant": PLANT}
@@ -266,17 +325,28 @@ def expand(rows: Sequence[Row], robot: Robot) -> list[Scalar]:
             if items is not None:  # values 1..len(items); a default item the robot lacks starts at 1
                 start = items.index(start) + 1 if start in items else 1
                 lo, hi = 1, len(items)
-            out.append(Scalar(
-                name=name(row, i), row=row.name, type=row.type, causality=row.causality,
-                variability=row.variability,
-                description=row.description if i is None else row.description.format(i=i + 1, axis=_axis(i, size)),
-                c_field=row.c_field if i is None else f"{row.c_field}[{i}]", unit=row.unit, start=start, min=lo,
-                min_open=row.min_open, max=hi, declared_type=row.declared_type,
-                items=tuple((n, k + 1, getattr(items, "descriptions", {}).get(n, ""))
-                            for k, n in enumerate(items or ())),
-                derivative_of=None if row.derivative_of is None else name(by_name[row.derivative_of], i),
-                depends=depends(row, i),
-            ))
+            out.append(
+                Scalar(
+                    name=name(row, i),
+                    row=row.name,
+                    type=row.type,
+                    causality=row.causality,
+                    variability=row.variability,
+                    description=row.description if i is None else row.description.format(i=i + 1, axis=_axis(i, size)),
+                    c_field=row.c_field if i is None else f"{row.c_field}[{i}]",
+                    unit=row.unit,
+                    start=start,
+                    min=lo,
+                    min_open=row.min_open,
+                    max=hi,
+                    declared_type=row.declared_type,
+                    items=tuple(
+                        (n, k + 1, getattr(items, "descriptions", {}).get(n, "")) for k, n in enumerate(items or ())
+                    ),
+                    derivative_of=None if row.derivative_of is None else name(by_name[row.derivative_of], i),
+                    depends=depends(row, i),
+                )
+            )
     return out
 
 

@@ -22,6 +22,7 @@ With a constant true inertia m_i and no disturbance the torque obeys tau(k) = (1
 a lag with its pole at 1 - j/m, stable for 0 < j/m < 2 alone, the classic time-delay-control condition;
 the sampled loop with the Cartesian law around it is analysed in :mod:`drrac_ctrl.gains`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,11 +33,13 @@ from plant.dynamics import mass_matrix
 from plant.parameters import Choices
 from plant.robot import Robot
 
-JOINT_CONTROLS = Choices({
-    "computed_torque": "computed torque tau = M(q) q''* + f(q, q') from the controller's model (eq. 4)",
-    "robust_independent": "robust independent joint control (Hsia, Lasky and Guo 1991): tau(k) = tau(k-1) + "
-                          "j (q''*(k) - q''(k-1)), no dynamic model",
-})
+JOINT_CONTROLS = Choices(
+    {
+        "computed_torque": "computed torque tau = M(q) q''* + f(q, q') from the controller's model (eq. 4)",
+        "robust_independent": "robust independent joint control (Hsia, Lasky and Guo 1991): tau(k) = tau(k-1) + "
+        "j (q''*(k) - q''(k-1)), no dynamic model",
+    }
+)
 # Configurations over which the default inertias are taken: the first points of the (unscrambled, so
 # reproducible) Sobol sequence in the joint ranges.
 WORKSPACE_SAMPLES = 256
@@ -53,8 +56,10 @@ def workspace_samples(robot: Robot, count: int = WORKSPACE_SAMPLES) -> np.ndarra
 
 
 def _robot_key(robot: Robot) -> tuple:
-    return tuple((link.a, link.alpha, link.d, link.m, *link.r, *link.I.ravel(), link.Jm, link.G, *link.qlim)
-                 for link in robot.links) + (tuple(robot.gravity),)
+    return tuple(
+        (link.a, link.alpha, link.d, link.m, *link.r, *link.I.ravel(), link.Jm, link.G, *link.qlim)
+        for link in robot.links
+    ) + (tuple(robot.gravity),)
 
 
 def workspace_mass_matrices(robot: Robot) -> np.ndarray:
@@ -83,12 +88,13 @@ class JointMemory:
     started: bool  # False before the first sample
 
     @classmethod
-    def fresh(cls, n: int) -> "JointMemory":
+    def fresh(cls, n: int) -> JointMemory:
         return cls(np.zeros(n), np.zeros(n), False)
 
 
-def robust_torque(j: np.ndarray, Ts: float, tau_max: np.ndarray, memory: JointMemory, qd: np.ndarray,
-                  qdd_cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, JointMemory]:
+def robust_torque(
+    j: np.ndarray, Ts: float, tau_max: np.ndarray, memory: JointMemory, qd: np.ndarray, qdd_cmd: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, JointMemory]:
     """(tau(k), the acceleration estimate q''(k-1), the memory for sample k+1) of the robust joint controller.
 
     tau(k) = clip(tau(k-1) + j (q''*(k) - (q'(k) - q'(k-1)) / Ts), -tau_max, tau_max); see the module docstring.

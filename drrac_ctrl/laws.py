@@ -49,20 +49,24 @@ rho_r -> 0+ used for the null space. The task rows are not affected: J N = 0.
   removes the velocity within a sample as DRRAC does, and a posture task takes its place there as in
   DRRAC.
 """
+
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
 from plant.parameters import Choices
 
-SCHEMES = Choices({
-    "RAC": "resolved-acceleration control, truncated pseudo-inverse (eq. 6)",
-    "DARAC": "damped-acceleration RAC, damped least squares (eq. 12)",
-    "DRRAC": "damped-rate RAC (eqs. 24-26)",
-    "VRRAC": "velocity-referenced damped-rate RAC: eq. (20) damped towards a Levenberg-Marquardt resolved rate",
-})
+SCHEMES = Choices(
+    {
+        "RAC": "resolved-acceleration control, truncated pseudo-inverse (eq. 6)",
+        "DARAC": "damped-acceleration RAC, damped least squares (eq. 12)",
+        "DRRAC": "damped-rate RAC (eqs. 24-26)",
+        "VRRAC": "velocity-referenced damped-rate RAC: eq. (20) damped towards a Levenberg-Marquardt resolved rate",
+    }
+)
 
 
 def damping(sigma_min: float, rho_max: float, sigma_0: float, width: float) -> float:
@@ -224,8 +228,9 @@ def rate_damping_factors(svd: JacobianSVD, rho_r: float, null_space: bool = True
     return c
 
 
-def drrac(svd: JacobianSVD, a: np.ndarray, qd: np.ndarray, rho_r: float, dt: float,
-          null_space: bool = True) -> np.ndarray:
+def drrac(
+    svd: JacobianSVD, a: np.ndarray, qd: np.ndarray, rho_r: float, dt: float, null_space: bool = True
+) -> np.ndarray:
     """DRRAC, eqs. (24)-(26): DARAC(rho_r) a* - (1/dt) sum_i c_i (v_i^T q') v_i (see the module docstring);
     ``null_space=False`` leaves the null-space directions undamped (c_i = 0 there) for a posture task."""
     if not (dt > 0.0 and np.isfinite(dt)):
@@ -314,8 +319,9 @@ def _damped_gain(s: np.ndarray, d2: np.ndarray | float) -> np.ndarray:
     return np.divide(s, den, out=np.zeros(s.shape), where=den > 0.0)
 
 
-def reference_rate(svd: JacobianSVD, xd_d: np.ndarray, x_fb: np.ndarray, rho: float, mu2: float,
-                   kappa: np.ndarray | float = 0.0) -> np.ndarray:
+def reference_rate(
+    svd: JacobianSVD, xd_d: np.ndarray, x_fb: np.ndarray, rho: float, mu2: float, kappa: np.ndarray | float = 0.0
+) -> np.ndarray:
     """VRRAC's q'_ref (n,) = sum_i sigma_i [u_i^T xd_d / (sigma_i^2 + rho^2 + kappa_i)
     + u_i^T x_fb / (sigma_i^2 + mu^2 + kappa_i)] v_i, 0 on the null space.
 
@@ -329,13 +335,15 @@ def reference_rate(svd: JacobianSVD, xd_d: np.ndarray, x_fb: np.ndarray, rho: fl
     kappa = np.broadcast_to(np.asarray(kappa, dtype=float), svd.s.shape)
     if not np.all(np.isfinite(kappa) & (kappa >= 0.0)):
         raise ValueError(f"step damping kappa must be finite and >= 0, got {kappa}")
-    wref = (_damped_gain(svd.s, rho**2 + kappa) * (svd.U.T @ np.asarray(xd_d, dtype=float))
-            + _damped_gain(svd.s, mu2 + kappa) * (svd.U.T @ np.asarray(x_fb, dtype=float)))
+    wref = _damped_gain(svd.s, rho**2 + kappa) * (svd.U.T @ np.asarray(xd_d, dtype=float)) + _damped_gain(
+        svd.s, mu2 + kappa
+    ) * (svd.U.T @ np.asarray(x_fb, dtype=float))
     return svd.Vt[: svd.U.shape[0]].T @ wref
 
 
-def vrrac(svd: JacobianSVD, a: np.ndarray, qd: np.ndarray, qd_ref: np.ndarray, beta: float, dt: float,
-          null_space: bool = True) -> np.ndarray:
+def vrrac(
+    svd: JacobianSVD, a: np.ndarray, qd: np.ndarray, qd_ref: np.ndarray, beta: float, dt: float, null_space: bool = True
+) -> np.ndarray:
     """VRRAC (module docstring): (J^T J + beta^2 I) q''* = J^T a* - (beta^2/dt)(q' - q'_ref), q'_ref of
     :func:`reference_rate` (0 on the null space, so there q''* = -q'/dt); ``null_space=False`` leaves the
     :func:`null_directions` to a posture task (q''* = 0 there), as :func:`drrac` does."""

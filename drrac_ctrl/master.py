@@ -32,6 +32,7 @@ by Ctrl-C (SIGINT) :class:`SimulationInterrupted`; both are :class:`PartialRun` 
 rows computed until then, with their units. A run whose results would not fit in the available memory
 is refused before it starts (:class:`~drrac_ctrl.results.ResultTooLarge`).
 """
+
 from __future__ import annotations
 
 import difflib
@@ -42,8 +43,20 @@ from typing import Any
 
 import numpy as np
 
-from .components import (BOOLEAN, ENUMERATION, INTEGER, REAL, Component, ComponentError, FMUComponent, FMUPool,
-                         Port, Variable, base_names, expand)
+from .components import (
+    BOOLEAN,
+    ENUMERATION,
+    INTEGER,
+    REAL,
+    Component,
+    ComponentError,
+    FMUComponent,
+    FMUPool,
+    Port,
+    Variable,
+    base_names,
+    expand,
+)
 from .results import ResultTooLarge, check_memory, size_text
 
 ORDERINGS: tuple[str, ...] = ("gauss-seidel", "jacobi")
@@ -169,8 +182,16 @@ class _Recorder:
     """The table a run fills, row k at t_k = start + k h: the time, then one column per recorded scalar;
     the limits that end a run early; the structured result of the complete rows."""
 
-    def __init__(self, data: np.ndarray, recorded: list[tuple[str, Variable]], limit_cols: list[int],
-                 limit_vals: list[float], limits: Mapping[str, float] | None, units: Callable, before: set[int]):
+    def __init__(
+        self,
+        data: np.ndarray,
+        recorded: list[tuple[str, Variable]],
+        limit_cols: list[int],
+        limit_vals: list[float],
+        limits: Mapping[str, float] | None,
+        units: Callable,
+        before: set[int],
+    ):
         self.data, self.recorded, self.limits, self.units = data, recorded, limits, units
         self.limit_cols, self.limit_vals = limit_cols, limit_vals
         # A row is checked twice: before the sweep in the columns filled before it (``before``: the
@@ -189,7 +210,7 @@ class _Recorder:
         test runs only near a bound."""
         checks, start = [], 0
         for cols, _ in _runs((c, c) for c, _ in pairs):
-            bounds = np.array([b for _, b in pairs[start:start + cols.stop - cols.start]], dtype=float)
+            bounds = np.array([b for _, b in pairs[start : start + cols.stop - cols.start]], dtype=float)
             start += cols.stop - cols.start
             low = float(bounds.min())
             checks.append((cols, low * low * (1.0 - 1e-9) if low >= 0.0 else -1.0, bounds))
@@ -215,23 +236,32 @@ class _Recorder:
             result[f"{inst}.{v.name}"] = data[:, col]
         return result
 
-    def stopped(self, k: int, row_complete: bool) -> "SimulationStopped":
+    def stopped(self, k: int, row_complete: bool) -> SimulationStopped:
         """The run left a limit in row k: at its start (only the state is in the row) or at its end."""
         result = self.result(k + 1 if row_complete else k)
-        bad = [f"{self.recorded[c - 1][0]}.{self.recorded[c - 1][1].name} = {self.data[k, c]:.6g}"
-               for c, b in zip(self.limit_cols, self.limit_vals) if not abs(self.data[k, c]) <= b]
+        bad = [
+            f"{self.recorded[c - 1][0]}.{self.recorded[c - 1][1].name} = {self.data[k, c]:.6g}"
+            for c, b in zip(self.limit_cols, self.limit_vals)
+            if not abs(self.data[k, c]) <= b
+        ]
         return SimulationStopped(
             f"stopped at t = {self.data[k, 0]:.9g} s: {', '.join(bad)} beyond the limit "
-            f"({', '.join(f'{r}: {b:g}' for r, b in self.limits.items())})", result, float(self.data[k, 0]),
+            f"({', '.join(f'{r}: {b:g}' for r, b in self.limits.items())})",
+            result,
+            float(self.data[k, 0]),
             self.units(result.dtype.names),
         )
 
-    def interrupted(self, done: int) -> "SimulationInterrupted":
+    def interrupted(self, done: int) -> SimulationInterrupted:
         """Ctrl-C with ``done`` rows complete (all of them when it came in the last progress call)."""
         result = self.result(done)
         t = float(self.data[min(done, len(self.data) - 1), 0])
-        return SimulationInterrupted(f"interrupted at t = {t:.9g} s with {done} of {len(self.data)} rows complete",
-                                     result, t, self.units(result.dtype.names))
+        return SimulationInterrupted(
+            f"interrupted at t = {t:.9g} s with {done} of {len(self.data)} rows complete",
+            result,
+            t,
+            self.units(result.dtype.names),
+        )
 
 
 def _failure(p: _Plan, what: str, t: float, e: Exception) -> ComponentError:
@@ -251,6 +281,7 @@ def _call(what: str, p: _Plan, t: float, fn: Callable, *args: Any) -> None:
 
 # The sweeps. Each stage of a component's step runs under ``what`` (for the error message); a try block
 # costs nothing until something is raised.
+
 
 def _gauss_seidel(order: list[_Plan], row: np.ndarray, t: float, h: float, final: bool) -> None:
     """One sweep in order: each component's inputs from the outputs as they are now, its step, its outputs.
@@ -354,8 +385,15 @@ class Master:
         self._values[name] = {}
         return component
 
-    def add_fmu(self, name: str, path: str | Path, *, sampled: bool | None = None,
-                debug_logging: bool = False, pool: FMUPool | None = None) -> FMUComponent:
+    def add_fmu(
+        self,
+        name: str,
+        path: str | Path,
+        *,
+        sampled: bool | None = None,
+        debug_logging: bool = False,
+        pool: FMUPool | None = None,
+    ) -> FMUComponent:
         """Load an FMI 2.0 or FMI 3.0 co-simulation FMU as instance ``name``.
 
         ``sampled`` (see :mod:`drrac_ctrl.components`): None takes it from the FMU's vendor annotation.
@@ -413,7 +451,8 @@ class Master:
             return comp, expand(comp.variables, name)
         except KeyError:
             raise ValueError(
-                f"instance {inst!r} ({comp.describe()}) has no variable {name!r}; {_close(name, base_names(comp.variables))}"
+                f"instance {inst!r} ({comp.describe()}) has no variable {name!r}; "
+                f"{_close(name, base_names(comp.variables))}"
             ) from None
 
     def connect(self, source: str, destination: str) -> None:
@@ -427,15 +466,20 @@ class Master:
             )
         for sv, dv in zip(svars, dvars):
             if sv.causality != "output":
-                raise ValueError(f"{src.name}.{sv.name} has causality {sv.causality!r}: only an output can drive a connection")
+                raise ValueError(
+                    f"{src.name}.{sv.name} has causality {sv.causality!r}: only an output can drive a connection"
+                )
             if dv.causality != "input":
-                raise ValueError(f"{dst.name}.{dv.name} has causality {dv.causality!r}: only an input can be connected to")
+                raise ValueError(
+                    f"{dst.name}.{dv.name} has causality {dv.causality!r}: only an input can be connected to"
+                )
             if sv.storage != dv.storage or (ENUMERATION in (sv.type, dv.type) and sv.type != dv.type):
                 raise ValueError(f"cannot connect {src.name}.{sv.name} ({sv.type}) to {dst.name}.{dv.name} ({dv.type})")
             key = (dst.name, dv.name)
             if key in self._sources:
                 raise ValueError(
-                    f"input {dst.name}.{dv.name} is already connected to {self._sources[key]}; an input takes one source"
+                    f"input {dst.name}.{dv.name} is already connected to {self._sources[key]}; "
+                    "an input takes one source"
                 )
         for sv, dv in zip(svars, dvars):
             self._sources[(dst.name, dv.name)] = f"{src.name}.{sv.name}"
@@ -461,7 +505,9 @@ class Master:
                 raise ValueError(f"{instance}.{name} has {len(variables)} element(s), got {len(items)} value(s)")
             for var, item in zip(variables, items):
                 if var.causality not in ("parameter", "input"):
-                    raise ValueError(f"{instance}.{var.name} has causality {var.causality!r}: only parameters and inputs can be set")
+                    raise ValueError(
+                        f"{instance}.{var.name} has causality {var.causality!r}: only parameters and inputs can be set"
+                    )
                 try:
                     self._values[instance][var.name] = var.coerce(item)
                 except ValueError as e:
@@ -528,8 +574,9 @@ class Master:
                     slot = by_port.setdefault(id(port), (port.values, [], []))
                     slot[1].append(i)
                     slot[2].append(col)
-                plans[inst].other_capture = [(c, vals[i]) for vals, idx, cols in by_port.values()
-                                             for c, i in _runs(zip(cols, idx))]
+                plans[inst].other_capture = [
+                    (c, vals[i]) for vals, idx, cols in by_port.values() for c, i in _runs(zip(cols, idx))
+                ]
         return plans
 
     def run(
@@ -567,8 +614,15 @@ class Master:
         plans = self._plan(recorded)
         order = [plans[name] for name in self._components]
         pre = [slot for p in order if not p.sampled for slot in p.out_capture]  # continuous outputs at t_k
-        rec = _Recorder(data, recorded, limit_cols, limit_vals, limits, self.units,
-                        {c for cols, _ in pre for c in range(cols.start, cols.stop)})
+        rec = _Recorder(
+            data,
+            recorded,
+            limit_cols,
+            limit_vals,
+            limits,
+            self.units,
+            {c for cols, _ in pre for c in range(cols.start, cols.stop)},
+        )
         limited_before, limited_after = bool(rec.before or rec.zero_fails), bool(rec.after)
         zero_start = ordering == "jacobi" and initial_inputs == "zero"
         every = max(1, n_steps // 200)
@@ -609,14 +663,24 @@ class Master:
             raise rec.stopped(*stopped)
         return rec.result(n_steps + 1)
 
-    def _table(self, n_steps: int, n_recorded: int, stop_time: float, step_size: float, start_time: float,
-               limits: Mapping[str, float] | None) -> np.ndarray:
+    def _table(
+        self,
+        n_steps: int,
+        n_recorded: int,
+        stop_time: float,
+        step_size: float,
+        start_time: float,
+        limits: Mapping[str, float] | None,
+    ) -> np.ndarray:
         """The zeroed result table of a run, refused (ResultTooLarge) when it would not fit in memory."""
         what = f"the results of {n_steps + 1} rows x {n_recorded + 1} columns"
 
         def fix(fraction: float | None) -> str:
-            shorter = "a shorter time" if fraction is None else \
-                f"to {start_time + (stop_time - start_time) * fraction:.3g} s or less"
+            shorter = (
+                "a shorter time"
+                if fraction is None
+                else f"to {start_time + (stop_time - start_time) * fraction:.3g} s or less"
+            )
             return f"run {shorter} (or in pieces, with start_time), or record fewer variables"
 
         needed = 2 * self.result_bytes(stop_time, step_size, start_time=start_time, limits=limits)
@@ -624,8 +688,9 @@ class Master:
         try:
             return np.zeros((n_steps + 1, n_recorded + 1))
         except MemoryError:  # where the available memory is not known
-            raise ResultTooLarge(f"{what} need {size_text(needed)} of memory, more than can be allocated: "
-                                 f"{fix(None)}") from None
+            raise ResultTooLarge(
+                f"{what} need {size_text(needed)} of memory, more than can be allocated: {fix(None)}"
+            ) from None
 
     def _initialize(self, order: list[_Plan], start_time: float, iterated: bool) -> None:
         """Instantiate, set the start values, initialise; with ``iterated`` the outputs are passed along every
@@ -660,8 +725,9 @@ class Master:
             )
         return n_steps
 
-    def _record_with_limits(self, limits: Mapping[str, float] | None
-                            ) -> tuple[list[tuple[str, Variable]], list[int], list[float]]:
+    def _record_with_limits(
+        self, limits: Mapping[str, float] | None
+    ) -> tuple[list[tuple[str, Variable]], list[int], list[float]]:
         """The recorded variables plus those with a limit, and the result columns and bounds of the limits."""
         recorded = list(self._recorded())
         limit_cols: list[int] = []
@@ -675,8 +741,9 @@ class Master:
                 limit_vals.append(float(bound))
         return recorded, limit_cols, limit_vals
 
-    def result_bytes(self, stop_time: float, step_size: float, *, start_time: float = 0.0,
-                     limits: Mapping[str, float] | None = None) -> int:
+    def result_bytes(
+        self, stop_time: float, step_size: float, *, start_time: float = 0.0, limits: Mapping[str, float] | None = None
+    ) -> int:
         """Bytes of the result of a :meth:`run` with these arguments: (steps + 1) rows x (recorded variables
         + 1) floats. The run takes twice that at its end, when the structured array is made from the table."""
         rows = self._steps(stop_time, step_size, start_time) + 1
@@ -687,7 +754,7 @@ class Master:
         for c in self._components.values():
             c.close()
 
-    def __enter__(self) -> "Master":
+    def __enter__(self) -> Master:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -17,6 +17,7 @@ with w >= 0: the vector part v carries the axis without any division, which keep
 near theta = 0 (where the axis is ill-defined but f(theta) u -> 0 smoothly) and near theta = pi (where
 the skew-symmetric part of R_e vanishes and the usual (R_e - R_e^T) / (2 sin theta) formula fails).
 """
+
 from __future__ import annotations
 
 import math
@@ -25,8 +26,14 @@ import numpy as np
 
 from plant.parameters import Choices
 
-ORIENTATION_FORMS = Choices({"theta": "eps_e = theta u", "tan_half": "eps_e = tan(theta/2) u",
-                             "sin": "eps_e = sin(theta) u", "sin_half": "eps_e = sin(theta/2) u"})
+ORIENTATION_FORMS = Choices(
+    {
+        "theta": "eps_e = theta u",
+        "tan_half": "eps_e = tan(theta/2) u",
+        "sin": "eps_e = sin(theta) u",
+        "sin_half": "eps_e = sin(theta/2) u",
+    }
+)
 
 # tan(theta/2) = |v|/w: for w below this the Rodrigues vector exceeds 1e12, i.e. theta is pi to within the
 # accuracy of any rotation matrix, where the Rodrigues parameters are undefined.

@@ -12,6 +12,7 @@ Each row of time panels shares its y axis across the schemes and all share one t
 the longest run), so that the schemes compare at a glance; a run that diverged is marked where it stopped. The
 positional error goes on a log axis when a final error is below 1 % of the largest error (else it would not show).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -34,8 +35,10 @@ _COLORS = {"RAC": "tab:gray", "DARAC": "tab:red", "DRRAC": "tab:blue", "VRRAC": 
 _WRIST_STYLES = (("-", "tab:blue"), ("--", "tab:orange"), ("-.", "tab:green"))
 _SINGULAR = {"color": "0.35", "ls": ":", "lw": 1.2}
 _STOPPED = {"color": "k", "ls": "--", "lw": 1}
-_V2 = ("v2: the degenerate joint-space direction, along which joint motion cannot move the tool at the singular\n"
-       "configuration (the right singular vector of the Jacobian's smallest singular value)")
+_V2 = (
+    "v2: the degenerate joint-space direction, along which joint motion cannot move the tool at the singular\n"
+    "configuration (the right singular vector of the Jacobian's smallest singular value)"
+)
 
 Series = tuple[np.ndarray, str, str, str | None]  # values, line style, colour, legend label
 
@@ -48,24 +51,47 @@ def _rows(scenario: Scenario, run: RunResult) -> list[tuple[str, str, list[Serie
     if scenario.plot == "wrist":
         joints = list(zip(scenario.wrist_joints, _WRIST_STYLES))
         outer = joints[::2]
-        return [("wrist joint angles", "joint angle [deg]",
-                 [(np.degrees(q[:, j - 1]), ls, c, f"$q_{j}$") for j, (ls, c) in joints]),
-                (f"speeds of wrist joints {outer[0][0]} and {outer[1][0]}", "joint speed [rad/s]",
-                 [(qd[:, j - 1], ls, c, fr"$\dot q_{j}$") for j, (ls, c) in outer])]
-    rows = [("positional error (distance to the target)", "positional error [m]",
-             [(res["controller.pos_err"], "-", color, None)])]
+        return [
+            (
+                "wrist joint angles",
+                "joint angle [deg]",
+                [(np.degrees(q[:, j - 1]), ls, c, f"$q_{j}$") for j, (ls, c) in joints],
+            ),
+            (
+                f"speeds of wrist joints {outer[0][0]} and {outer[1][0]}",
+                "joint speed [rad/s]",
+                [(qd[:, j - 1], ls, c, rf"$\dot q_{j}$") for j, (ls, c) in outer],
+            ),
+        ]
+    rows = [
+        (
+            "positional error (distance to the target)",
+            "positional error [m]",
+            [(res["controller.pos_err"], "-", color, None)],
+        )
+    ]
     if scenario.plot == "position":
         if any(r >= 3 for r in scenario.robot.task_rows(scenario.task)):
-            rows.append(("orientation error (rotation angle to the target)", "orientation error [deg]",
-                         [(np.degrees(res["controller.ori_err"]), "-", color, None)]))
-        rows.append(("smallest singular value of the task Jacobian", r"$\sigma_{min}$",
-                     [(res["controller.sigma_min"], "-", color, None)]))
+            rows.append(
+                (
+                    "orientation error (rotation angle to the target)",
+                    "orientation error [deg]",
+                    [(np.degrees(res["controller.ori_err"]), "-", color, None)],
+                )
+            )
+        rows.append(
+            (
+                "smallest singular value of the task Jacobian",
+                r"$\sigma_{min}$",
+                [(res["controller.sigma_min"], "-", color, None)],
+            )
+        )
     if scenario.plot == "two-link":
         hist = singular_history(scenario.robot, scenario.task, q, qd, columns(res, "controller.qdd_cmd"))
-        rows += [("commanded acceleration along v2", r"$v_2^T\ddot q^*$ [rad/s$^2$]",
-                  [(hist.v_qdd, "-", color, None)]),
-                 ("joint velocity along v2", r"$v_2^T\dot q$ [rad/s]",
-                  [(hist.v_qd, "-", color, None)])]
+        rows += [
+            ("commanded acceleration along v2", r"$v_2^T\ddot q^*$ [rad/s$^2$]", [(hist.v_qdd, "-", color, None)]),
+            ("joint velocity along v2", r"$v_2^T\dot q$ [rad/s]", [(hist.v_qd, "-", color, None)]),
+        ]
     return rows
 
 
@@ -91,15 +117,21 @@ def _top_view(ax, scenario: Scenario, runs: list[RunResult]) -> None:
         singular |= bool(near.any())
         pts.append(path)
     if singular:
-        ax.plot([], [], ".", color="0.3", ms=3, label=fr"$\sigma_{{min}}$ < {scenario.singular_threshold:g} (singular)")
+        ax.plot([], [], ".", color="0.3", ms=3, label=rf"$\sigma_{{min}}$ < {scenario.singular_threshold:g} (singular)")
     ax.plot(*r0, "o", color="k", ms=5, label="start")
     ax.plot(*target, "x", color="k", ms=8, mew=2, label="target")
     ax.plot(0.0, 0.0, "+", color="0.4", ms=8, label="base z-axis")
     pts = np.vstack(pts + [np.zeros((1, 2))])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.08 * max(hi - lo) + 0.01
-    ax.set(xlim=(lo[0] - pad, hi[0] + pad), ylim=(lo[1] - pad, hi[1] + pad), aspect="equal",
-           xlabel="x [m]", ylabel="y [m]", title="controlled point seen from above")
+    ax.set(
+        xlim=(lo[0] - pad, hi[0] + pad),
+        ylim=(lo[1] - pad, hi[1] + pad),
+        aspect="equal",
+        xlabel="x [m]",
+        ylabel="y [m]",
+        title="controlled point seen from above",
+    )
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=8, loc="best", framealpha=0.9)
 
@@ -117,8 +149,9 @@ def plot_runs(scenario: Scenario, runs: list[RunResult], path: str | Path) -> Pa
     grid = fig.add_gridspec(nrows + top, ncols, height_ratios=[1] * nrows + [1.5] * top)
     axes = np.empty((nrows, ncols), dtype=object)
     for i, j in np.ndindex(nrows, ncols):
-        axes[i, j] = fig.add_subplot(grid[i, j], sharex=axes[0, 0] if i or j else None,
-                                     sharey=axes[i, 0] if j else None)
+        axes[i, j] = fig.add_subplot(
+            grid[i, j], sharex=axes[0, 0] if i or j else None, sharey=axes[i, 0] if j else None
+        )
     # A diverged run still gets the full time axis, so that where it stopped is visible.
     t_end = max(run.result["time"][-1] for run in runs)
     singular = stopped = False
@@ -134,8 +167,15 @@ def plot_runs(scenario: Scenario, runs: list[RunResult], path: str | Path) -> Pa
             if run.stopped:
                 ax.axvline(t[-1], **_STOPPED)
                 ax.axvspan(t[-1], t_end, color="0.9")
-                ax.text(t[-1], 0.96, f" diverged, stopped at {t[-1]:.3g} s", transform=ax.get_xaxis_transform(),
-                        ha="left", va="top", fontsize=8)
+                ax.text(
+                    t[-1],
+                    0.96,
+                    f" diverged, stopped at {t[-1]:.3g} s",
+                    transform=ax.get_xaxis_transform(),
+                    ha="left",
+                    va="top",
+                    fontsize=8,
+                )
             if j == 0:
                 ax.set_ylabel(ylabel)
                 if curves[0][3] is not None:
@@ -159,13 +199,24 @@ def plot_runs(scenario: Scenario, runs: list[RunResult], path: str | Path) -> Pa
         else:
             axes[0, 0].set_ylim(bottom=0.0)
         for ax, e, run in zip(axes[0], errors, runs):
-            ax.text(0.98, 0.9, f"{'when stopped' if run.stopped else 'final'}: {e[-1]:.3g} m", transform=ax.transAxes,
-                    ha="right", va="top", fontsize=9, bbox={"facecolor": "white", "edgecolor": "0.7"})
+            ax.text(
+                0.98,
+                0.9,
+                f"{'when stopped' if run.stopped else 'final'}: {e[-1]:.3g} m",
+                transform=ax.transAxes,
+                ha="right",
+                va="top",
+                fontsize=9,
+                bbox={"facecolor": "white", "edgecolor": "0.7"},
+            )
     if top:
         _top_view(fig.add_subplot(grid[nrows, :]), scenario, runs)
-    handles = ([Line2D([], [], **_SINGULAR, label="dotted: the run first reaches the singular configuration")] * singular
-               + [Patch(facecolor="0.9", edgecolor="k", ls="--", label="dashed, shaded: the run diverged and was stopped")]
-               * stopped + [Line2D([], [], ls="none", label=_V2)] * (scenario.plot == "two-link"))
+    handles = (
+        [Line2D([], [], **_SINGULAR, label="dotted: the run first reaches the singular configuration")] * singular
+        + [Patch(facecolor="0.9", edgecolor="k", ls="--", label="dashed, shaded: the run diverged and was stopped")]
+        * stopped
+        + [Line2D([], [], ls="none", label=_V2)] * (scenario.plot == "two-link")
+    )
     if handles:
         fig.legend(handles=handles, loc="outside lower center", fontsize=9, frameon=False)
     fig.suptitle(f"{scenario.title} ({scenario.figures})" if scenario.figures else scenario.title, fontsize=11)

@@ -1,5 +1,6 @@
 """Simulation results: numpy structured arrays (``time`` plus ``instance.variable`` fields), CSV in and out,
 and whether a run's results fit in memory."""
+
 from __future__ import annotations
 
 import csv
@@ -48,8 +49,9 @@ def write_csv(result: np.ndarray, path: str | Path, units: Mapping[str, str] | N
         w = csv.writer(f)
         w.writerow([f"{n} [{units[n]}]" if units.get(n) else n for n in names])
         for row in result:
-            w.writerow([repr(float(v)) if k == "f" else (int(bool(v)) if k == "b" else int(v))
-                        for v, k in zip(row, kinds)])
+            w.writerow(
+                [repr(float(v)) if k == "f" else (int(bool(v)) if k == "b" else int(v)) for v, k in zip(row, kinds)]
+            )
     return path
 
 
@@ -128,5 +130,7 @@ def check_memory(needed: int, what: str, fix: Callable[[float], str]) -> None:
     """
     available = available_memory()
     if available is not None and needed > available:
-        raise ResultTooLarge(f"{what} need {size_text(needed)} of memory, {size_text(max(available, 0))} is "
-                             f"available: {fix(max(available, 0) / needed)}")
+        raise ResultTooLarge(
+            f"{what} need {size_text(needed)} of memory, {size_text(max(available, 0))} is "
+            f"available: {fix(max(available, 0) / needed)}"
+        )

@@ -36,6 +36,7 @@ File format (all lengths in m, angles in degrees where the key says ``_deg``)::
                                         # target_q_deg = [...] (the controlled point of those joint angles);
                                         # t0, duration (s); orientation = "initial" or [w, x, y, z]
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -76,11 +77,34 @@ PLOTS: tuple[str, ...] = ("two-link", "position", "wrist")
 CONTROLLERS: tuple[str, ...] = ("fmu", "reference")
 PLANTS: tuple[str, ...] = ("fmu", "reference", "ideal")  # ideal: q'' = q''* (eq. 5), no dynamics model
 RECORDED: tuple[str, ...] = (
-    "plant.q", "plant.qd", "plant.saturated", "controller.tau", "controller.qdd_cmd", "controller.pos_err",
-    "controller.ori_err", "controller.sigma_min", "controller.rho", "controller.r",
+    "plant.q",
+    "plant.qd",
+    "plant.saturated",
+    "controller.tau",
+    "controller.qdd_cmd",
+    "controller.pos_err",
+    "controller.ori_err",
+    "controller.sigma_min",
+    "controller.rho",
+    "controller.r",
 )
-_TOP_KEYS = {"name", "title", "figures", "description", "robot", "stop_time", "schemes", "singular_threshold",
-             "max_joint_speed", "plot", "wrist_joints", "controller", "plant", "start", "setpoint"}
+_TOP_KEYS = {
+    "name",
+    "title",
+    "figures",
+    "description",
+    "robot",
+    "stop_time",
+    "schemes",
+    "singular_threshold",
+    "max_joint_speed",
+    "plot",
+    "wrist_joints",
+    "controller",
+    "plant",
+    "start",
+    "setpoint",
+}
 _PLANT_KEYS = {"model"} | {f.name for f, _ in declared(PlantOptions)}
 PLANT_MODELS: tuple[str, ...] = ("dynamics", "ideal")
 _START_KEYS = {"q_deg", "position", "orientation", "seed_deg", "elbow", "arm", "wrist", "wrist_deg"}
@@ -111,8 +135,11 @@ def _number(table: dict, key: str, where: str, default: float | None = None) -> 
 def _floats(table: dict, key: str, size: int, where: str) -> np.ndarray:
     """table[key] as a (size,) array of finite floats."""
     value = table[key]
-    ok = isinstance(value, list) and len(value) == size and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ok = (
+        isinstance(value, list)
+        and len(value) == size
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    )
     if not ok:
         raise ScenarioError(f"{where}: {key} needs {size} numbers, got {value!r}")
     return np.array(value, dtype=float)
@@ -122,8 +149,8 @@ def run_steps(stop_time: float, Ts: float) -> int:
     """Sampling periods in a run to stop_time: it ends at the first sample instant k Ts >= stop_time.
 
     A stop time within :func:`~drrac_ctrl.controller.sample_tolerance` of a sample instant ends there
-    (the controller's own rule for what a sample instant is), so 1.5 s at Ts = 5 ms is 300 periods while 8 s at Ts = 3 ms is 2667
-    periods, ending at 8.001 s.
+    (the controller's own rule for what a sample instant is), so 1.5 s at Ts = 5 ms is 300 periods while 8 s at
+    Ts = 3 ms is 2667 periods, ending at 8.001 s.
     """
     if not (stop_time > 0.0 and math.isfinite(stop_time)):
         raise ValueError(f"stop time must be a finite number > 0 s, got {stop_time}")
@@ -161,11 +188,13 @@ class Scenario:
         """The plant FMU's parameters set by the scenario."""
         return {k: v for k, v in self.plant.items() if k != "model"}
 
-    def with_plant(self, **options: Any) -> "Scenario":
+    def with_plant(self, **options: Any) -> Scenario:
         """This scenario with plant options changed (e.g. ``payload_mass=2.0``), checked as :class:`PlantOptions`."""
         if self.plant_model == "ideal":
-            raise ScenarioError(f"{self.source or self.name}: the ideal plant (q'' = q''*) has no options such as "
-                                f"{sorted(options)}; they need the plant dynamics")
+            raise ScenarioError(
+                f"{self.source or self.name}: the ideal plant (q'' = q''*) has no options such as "
+                f"{sorted(options)}; they need the plant dynamics"
+            )
         plant = {**self.plant, **options}
         _check_plant_options(plant, self.source or self.name)
         return dataclasses.replace(self, plant=plant)
@@ -192,8 +221,10 @@ class Scenario:
         if self.wrist is None:
             return (4, 5, 6) if self.robot.n >= 6 else ()
         if max(self.wrist) > self.robot.n:
-            raise ScenarioError(f"{self.source or self.name}: wrist_joints {list(self.wrist)} name a joint beyond the "
-                                f"robot's {self.robot.n}")
+            raise ScenarioError(
+                f"{self.source or self.name}: wrist_joints {list(self.wrist)} name a joint beyond the "
+                f"robot's {self.robot.n}"
+            )
         return self.wrist
 
     @property
@@ -207,7 +238,8 @@ class Scenario:
         return str(self.controller.get("task", ControllerParams.task))
 
     def end_time(self, stop_time: float | None = None) -> float:
-        """Where a run to stop_time (default: the scenario's) ends: the first sample instant >= it (:func:`run_steps`)."""
+        """Where a run to stop_time (default: the scenario's) ends: the first sample instant >= it
+        (:func:`run_steps`)."""
         stop = self.stop_time if stop_time is None else float(stop_time)
         return run_steps(stop, self.Ts) * self.Ts
 
@@ -218,8 +250,9 @@ class Scenario:
         if "q_deg" in s:
             return np.radians(_floats(s, "q_deg", robot.n, where)), np.zeros(robot.n)
         if "position" not in s:
-            raise ScenarioError(f"{where}: give q_deg, or position (with orientation and seed_deg, or the branch of a "
-                                "closed form)")
+            raise ScenarioError(
+                f"{where}: give q_deg, or position (with orientation and seed_deg, or the branch of a closed form)"
+            )
         p = _floats(s, "position", position_size(robot), where)
         closed_form = ik.is_planar_two_link(robot) or ik.is_puma_type(robot)
         try:
@@ -227,9 +260,11 @@ class Scenario:
             if "seed_deg" in s or not closed_form:
                 branch = [key for key in _BRANCH_KEYS if key in s]
                 if branch:
-                    raise ScenarioError(f"{where}: {', '.join(branch)} name(s) a branch of a closed form"
-                                        + (", which this robot has not" if not closed_form else "")
-                                        + ": numeric inverse kinematics takes the branch from seed_deg instead")
+                    raise ScenarioError(
+                        f"{where}: {', '.join(branch)} name(s) a branch of a closed form"
+                        + (", which this robot has not" if not closed_form else "")
+                        + ": numeric inverse kinematics takes the branch from seed_deg instead"
+                    )
                 seed = np.radians(_floats(s, "seed_deg", robot.n, where)) if "seed_deg" in s else None
                 q = ik.numeric_ik(robot, p, R, seed)
             elif robot.n == 2:
@@ -281,8 +316,14 @@ class Scenario:
         orientation = sp.get("orientation", "initial")
         quat = rot_to_quat(T0[:3, :3]) if orientation == "initial" else _floats(sp, "orientation", 4, where)
         try:
-            return Schedule(kind=sp.get("kind", "step"), target=target, start=T0[:k, 3], t0=_number(sp, "t0", where, 0.0),
-                            duration=_number(sp, "duration", where, 0.0), quat=quat)
+            return Schedule(
+                kind=sp.get("kind", "step"),
+                target=target,
+                start=T0[:k, 3],
+                t0=_number(sp, "t0", where, 0.0),
+                duration=_number(sp, "duration", where, 0.0),
+                quat=quat,
+            )
         except ScenarioError:
             raise
         except ValueError as e:  # unknown kind, missing duration, zero quaternion
@@ -324,27 +365,43 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
     if plot not in PLOTS:
         raise ScenarioError(f"{source}: plot must be one of {PLOTS}, got {plot!r}")
     wrist = data.get("wrist_joints")
-    if wrist is not None and not (isinstance(wrist, list) and len(wrist) == 3 and len(set(wrist)) == 3 and all(
-            isinstance(j, int) and not isinstance(j, bool) and j >= 1 for j in wrist)):
+    if wrist is not None and not (
+        isinstance(wrist, list)
+        and len(wrist) == 3
+        and len(set(wrist)) == 3
+        and all(isinstance(j, int) and not isinstance(j, bool) and j >= 1 for j in wrist)
+    ):
         raise ScenarioError(f"{source}: wrist_joints must be three distinct joint numbers (1-based), got {wrist!r}")
-    numbers = {key: _number(data, key, source, default)
-               for key, default in (("stop_time", None), ("singular_threshold", 0.005), ("max_joint_speed", 100.0))}
+    numbers = {
+        key: _number(data, key, source, default)
+        for key, default in (("stop_time", None), ("singular_threshold", 0.005), ("max_joint_speed", 100.0))
+    }
     for key, value in numbers.items():
         if not value > 0:
             raise ScenarioError(f"{source}: {key} must be > 0, got {value}")
     return Scenario(
-        name=str(data["name"]), title=str(data.get("title", data["name"])), robot_name=str(data["robot"]),
-        controller=ctrl, start=dict(data["start"]), setpoint=dict(data["setpoint"]), plant=plant, schemes=schemes,
-        plot=plot, wrist=None if wrist is None else tuple(wrist), figures=str(data.get("figures", "")),
+        name=str(data["name"]),
+        title=str(data.get("title", data["name"])),
+        robot_name=str(data["robot"]),
+        controller=ctrl,
+        start=dict(data["start"]),
+        setpoint=dict(data["setpoint"]),
+        plant=plant,
+        schemes=schemes,
+        plot=plot,
+        wrist=None if wrist is None else tuple(wrist),
+        figures=str(data.get("figures", "")),
         description=str(data.get("description", "")).strip(),
-        source=source, **numbers,
+        source=source,
+        **numbers,
     )
 
 
 def scenario_names() -> list[str]:
     """The scenarios shipped with the package."""
-    return sorted(p.name[:-5] for p in resources.files("drrac_ctrl").joinpath("scenarios").iterdir()
-                  if p.name.endswith(".toml"))
+    return sorted(
+        p.name[:-5] for p in resources.files("drrac_ctrl").joinpath("scenarios").iterdir() if p.name.endswith(".toml")
+    )
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -366,8 +423,10 @@ def scenario_data(name_or_path: str | Path) -> tuple[dict, str]:
 
             close = difflib.get_close_matches(str(name_or_path), scenario_names(), n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
-            raise ScenarioError(f"no scenario {str(name_or_path)!r}{hint} (scenarios: {', '.join(scenario_names())}, "
-                                "or give a .toml path)")
+            raise ScenarioError(
+                f"no scenario {str(name_or_path)!r}{hint} (scenarios: {', '.join(scenario_names())}, "
+                "or give a .toml path)"
+            )
         text, source = entry.read_text(), f"{name_or_path}.toml"
     try:
         data = tomllib.loads(text)
@@ -487,8 +546,9 @@ def run_scenario(
     plant = scenario.default_plant() if plant is None else plant
     stop = scenario.end_time(stop_time)
     t0 = time.perf_counter()
-    with build_master(scenario, scheme, controller=controller, plant=plant, fmu_dir=fmu_dir, fmi=fmi,
-                      fmu_pool=fmu_pool) as m:
+    with build_master(
+        scenario, scheme, controller=controller, plant=plant, fmu_dir=fmu_dir, fmi=fmi, fmu_pool=fmu_pool
+    ) as m:
         try:
             result = m.run(stop, scenario.Ts, ordering=ordering, progress=progress, limits=_limits(scenario))
             stopped = None
@@ -510,7 +570,8 @@ def run_result_bytes(scenario: Scenario, *, plant: str | None = None, stop_time:
     plant = scenario.default_plant() if plant is None else plant
     with warnings.catch_warnings():  # about the gains: the run itself warns
         warnings.simplefilter("ignore")
-        m = build_master(scenario, scenario.schemes[0], controller="reference",
-                         plant="ideal" if plant == "ideal" else "reference")
+        m = build_master(
+            scenario, scenario.schemes[0], controller="reference", plant="ideal" if plant == "ideal" else "reference"
+        )
     with m:
         return m.result_bytes(scenario.end_time(stop_time), scenario.Ts, limits=_limits(scenario))

@@ -9,6 +9,7 @@ omega_d = alpha_d = 0). Paths run from ``start`` to ``target`` between t0 and t0
 * ``min_jerk``: the same line with the minimum-jerk timing s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5,
   which starts and ends at rest with zero acceleration.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -24,6 +24,7 @@ about it:
   connected inputs are declared (the setpoints are bound start values). Its result rows are labelled with
   the start of each step and hold the values after it.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -64,8 +65,9 @@ def _xml(root: ET.Element) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def system_description(master: Master, name: str, stop_time: float, step_size: float, sources: dict[str, str],
-                       description: str = "") -> tuple[bytes, bytes]:
+def system_description(
+    master: Master, name: str, stop_time: float, step_size: float, sources: dict[str, str], description: str = ""
+) -> tuple[bytes, bytes]:
     """(SystemStructure.ssd, parameters.ssv) of a master whose components are all FMUs."""
     ET.register_namespace("ssd", NS["ssd"])
     root = ET.Element(_q("ssd", "SystemStructureDescription"), version="1.0", name=name)
@@ -77,24 +79,44 @@ def system_description(master: Master, name: str, stop_time: float, step_size: f
     outputs = {(s, sv.name): sv for s, sv, _, _ in master.connections}
     outputs.update({(inst, v.name): v for inst, v in master.recorded if v.causality == "output"})
     for comp in master.components:
-        el = ET.SubElement(elements, _q("ssd", "Component"), name=comp.name,
-                           type="application/x-fmu-sharedlibrary", source=sources[comp.name])
+        el = ET.SubElement(
+            elements,
+            _q("ssd", "Component"),
+            name=comp.name,
+            type="application/x-fmu-sharedlibrary",
+            source=sources[comp.name],
+        )
         connectors = ET.SubElement(el, _q("ssd", "Connectors"))
         for var in comp.variables.values():
-            kind = "input" if (comp.name, var.name) in inputs else "output" if (comp.name, var.name) in outputs else None
+            kind = (
+                "input" if (comp.name, var.name) in inputs else "output" if (comp.name, var.name) in outputs else None
+            )
             if kind:
                 c = ET.SubElement(connectors, _q("ssd", "Connector"), name=var.name, kind=kind)
-                ET.SubElement(c, _q("ssc", {REAL: "Real", BOOLEAN: "Boolean", INTEGER: "Integer",
-                                            ENUMERATION: "Integer"}[var.type]))
+                ET.SubElement(
+                    c,
+                    _q("ssc", {REAL: "Real", BOOLEAN: "Boolean", INTEGER: "Integer", ENUMERATION: "Integer"}[var.type]),
+                )
     connections = ET.SubElement(system, _q("ssd", "Connections"))
     for s, sv, d, dv in master.connections:
-        ET.SubElement(connections, _q("ssd", "Connection"), startElement=s, startConnector=sv.name,
-                      endElement=d, endConnector=dv.name)
+        ET.SubElement(
+            connections,
+            _q("ssd", "Connection"),
+            startElement=s,
+            startConnector=sv.name,
+            endElement=d,
+            endConnector=dv.name,
+        )
     experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(float(stop_time)))
     annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
     ann = ET.SubElement(annotations, _q("ssc", "Annotation"), type=STEP_ANNOTATION)
-    ET.SubElement(ann, "FixedStepMaster", stepSize=repr(float(step_size)), ordering="gauss-seidel",
-                  componentOrder=" ".join(c.name for c in master.components))
+    ET.SubElement(
+        ann,
+        "FixedStepMaster",
+        stepSize=repr(float(step_size)),
+        ordering="gauss-seidel",
+        componentOrder=" ".join(c.name for c in master.components),
+    )
 
     pset = ET.Element(_q("ssv", "ParameterSet"), version="1.0", name=f"{name}-parameters")
     params = ET.SubElement(pset, _q("ssv", "Parameters"))
@@ -105,8 +127,14 @@ def system_description(master: Master, name: str, stop_time: float, step_size: f
     return _xml(root), _xml(pset)
 
 
-def export_ssp(scenario: Scenario, path: str | Path, *, scheme: str = "DRRAC", stop_time: float | None = None,
-               fmu_dir: str | Path | None = None) -> Path:
+def export_ssp(
+    scenario: Scenario,
+    path: str | Path,
+    *,
+    scheme: str = "DRRAC",
+    stop_time: float | None = None,
+    fmu_dir: str | Path | None = None,
+) -> Path:
     """Write the scenario with ``scheme`` as an SSP 1.0 archive of its controller and plant FMUs."""
     stop = scenario.end_time(stop_time)
     m = build_master(scenario, scheme.upper(), controller="fmu", plant="fmu", fmu_dir=fmu_dir)
@@ -119,8 +147,14 @@ def export_ssp(scenario: Scenario, path: str | Path, *, scheme: str = "DRRAC", s
                 "export step setpoints"
             )
         sources = {c.name: f"resources/{c.path.name}" for c in m.components}
-        ssd, ssv = system_description(m, scenario.name, stop, scenario.Ts, sources,
-                                      f"{scenario.title} ({scenario.figures}), scheme {scheme.upper()}")
+        ssd, ssv = system_description(
+            m,
+            scenario.name,
+            stop,
+            scenario.Ts,
+            sources,
+            f"{scenario.title} ({scenario.figures}), scheme {scheme.upper()}",
+        )
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
@@ -166,6 +200,10 @@ def run_ssp(path: str | Path, *, stop_time: float | None = None) -> np.ndarray:
             parameter_set = pset
     n_steps = round((stop - start) / step)
     # FMPy advances time by repeated addition while time < stop: half a step short gives exactly n_steps.
-    return simulate_ssp(str(path), start_time=start, stop_time=start + (n_steps - 0.5) * step, step_size=step,
-                        parameter_set=parameter_set)
-
+    return simulate_ssp(
+        str(path),
+        start_time=start,
+        stop_time=start + (n_steps - 0.5) * step,
+        step_size=step,
+        parameter_set=parameter_set,
+    )

@@ -17,6 +17,7 @@ Definitions (all evaluated at the samples t_k of a recorded run):
 * time to 1 cm: the first t_k from which on the position error stays below :data:`SETTLE_ERROR` = 1 cm to
   the end of the run (none when the run ends 1 cm or more from the target).
 """
+
 from __future__ import annotations
 
 import textwrap
@@ -73,8 +74,9 @@ class Summary:
     t_1cm: float | None = None  # s, from when on the position error stays below SETTLE_ERROR (None: it does not)
 
 
-def summarize(result: np.ndarray, robot: Robot, task: str, scheme: str, threshold: float,
-              stopped: str | None = None) -> Summary:
+def summarize(
+    result: np.ndarray, robot: Robot, task: str, scheme: str, threshold: float, stopped: str | None = None
+) -> Summary:
     """The :class:`Summary` of a recorded run (fields ``plant.q``, ``plant.qd``, ``controller.*``)."""
     t = result["time"]
     q, qd = columns(result, "plant.q"), columns(result, "plant.qd")
@@ -96,11 +98,16 @@ def summarize(result: np.ndarray, robot: Robot, task: str, scheme: str, threshol
     far = np.flatnonzero(~(result["controller.pos_err"] < SETTLE_ERROR))
     settled = 0 if not far.size else far[-1] + 1  # the first row of the final stretch below SETTLE_ERROR
     return Summary(
-        scheme=scheme, t_end=float(t[-1]), stopped=stopped,
-        t_singular=float(t[hits[0]]) if hits.size else None, passes=int(passes),
+        scheme=scheme,
+        t_end=float(t[-1]),
+        stopped=stopped,
+        t_singular=float(t[hits[0]]) if hits.size else None,
+        passes=int(passes),
         final_pos_err=float(result["controller.pos_err"][-1]),
         final_ori_err=float(result["controller.ori_err"][-1]) if pose else None,
-        final_speeds=speeds[-1].copy(), travel=travel, net=q[-1] - q[0],
+        final_speeds=speeds[-1].copy(),
+        travel=travel,
+        net=q[-1] - q[0],
         t_1cm=float(t[settled]) if settled < len(t) else None,
     )
 
@@ -124,8 +131,10 @@ def format_summaries(summaries: list[Summary], threshold: float, travel_joints: 
         lines.append((label, [str(c) for c in cells]))
 
     row("run ended at [s]", [f"{s.t_end:.3f}" + (" (stopped)" if s.stopped else "") for s in summaries])
-    row(f"first reached sigma_min < {threshold:g} [s]",
-        ["never" if s.t_singular is None else f"{s.t_singular:.3f}" for s in summaries])
+    row(
+        f"first reached sigma_min < {threshold:g} [s]",
+        ["never" if s.t_singular is None else f"{s.t_singular:.3f}" for s in summaries],
+    )
     row("passes through the singularity", [s.passes for s in summaries])
     row("final position error [m]", [f"{s.final_pos_err:.3e}" for s in summaries])
     if summaries[0].final_ori_err is not None:
@@ -133,18 +142,28 @@ def format_summaries(summaries: list[Summary], threshold: float, travel_joints: 
     for j in range(n):
         row(f"final speed of joint {j + 1} [rad/s]", [f"{s.final_speeds[j]:.2e}" for s in summaries])
     for j in travel_joints:
-        row(f"joint {j} path length / net turn [deg]",
-            [f"{np.degrees(s.travel[j - 1]):.2f} / {np.degrees(s.net[j - 1]):+.2f}" for s in summaries])
+        row(
+            f"joint {j} path length / net turn [deg]",
+            [f"{np.degrees(s.travel[j - 1]):.2f} / {np.degrees(s.net[j - 1]):+.2f}" for s in summaries],
+        )
     header = ["", *[s.scheme for s in summaries]]
     widths = [max(len(header[0]), *(len(label) for label, _ in lines))]
     widths += [max(len(header[i + 1]), *(len(cells[i]) for _, cells in lines)) for i in range(len(summaries))]
     out = ["  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()]
-    out += ["  ".join([label.ljust(widths[0])] + [c.ljust(w) for c, w in zip(cells, widths[1:])]).rstrip()
-            for label, cells in lines]
-    out += textwrap.wrap(f"sigma_min: the smallest singular value of the task Jacobian, 0 at a singular "
-                         "configuration (going through one between two samples counts as reaching it). A pass: "
-                         f"from sigma_min > {threshold:g} on one side of the singular configuration to "
-                         f"sigma_min > {threshold:g} on the other.", WIDTH)
-    out += [textwrap.fill(f"{s.scheme}: {s.stopped}", WIDTH, subsequent_indent="  ", break_on_hyphens=False)
-            for s in summaries if s.stopped]
+    out += [
+        "  ".join([label.ljust(widths[0])] + [c.ljust(w) for c, w in zip(cells, widths[1:])]).rstrip()
+        for label, cells in lines
+    ]
+    out += textwrap.wrap(
+        f"sigma_min: the smallest singular value of the task Jacobian, 0 at a singular "
+        "configuration (going through one between two samples counts as reaching it). A pass: "
+        f"from sigma_min > {threshold:g} on one side of the singular configuration to "
+        f"sigma_min > {threshold:g} on the other.",
+        WIDTH,
+    )
+    out += [
+        textwrap.fill(f"{s.scheme}: {s.stopped}", WIDTH, subsequent_indent="  ", break_on_hyphens=False)
+        for s in summaries
+        if s.stopped
+    ]
     return "\n".join(out)

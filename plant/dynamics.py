@@ -8,11 +8,13 @@ Everything is computed by one recursive Newton-Euler pass (:func:`rnea`) in base
 :func:`kinetic_energy` and :func:`potential_energy` are independent implementations from the link
 velocities and centre-of-mass heights, used to check the Newton-Euler results.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import cross as _cross, joint_axes, link_frames
+from .kinematics import cross as _cross
+from .kinematics import joint_axes, link_frames
 from .robot import Robot
 
 
@@ -78,8 +80,14 @@ def friction_torque(robot: Robot, qd: np.ndarray) -> np.ndarray:
 
 
 def rnea(
-    robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *,
-    gravity: bool = True, friction: bool = True, armature: bool = True,
+    robot: Robot,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    *,
+    gravity: bool = True,
+    friction: bool = True,
+    armature: bool = True,
 ) -> np.ndarray:
     """Inverse dynamics tau = M(q) q'' + f(q, q') of eq. (3), by recursive Newton-Euler."""
     qd, qdd = np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float)
@@ -101,9 +109,7 @@ def mass_matrix(robot: Robot, q: np.ndarray, *, armature: bool = True) -> np.nda
     return M
 
 
-def bias(
-    robot: Robot, q: np.ndarray, qd: np.ndarray, *, gravity: bool = True, friction: bool = True
-) -> np.ndarray:
+def bias(robot: Robot, q: np.ndarray, qd: np.ndarray, *, gravity: bool = True, friction: bool = True) -> np.ndarray:
     """f(q, q') of eq. (3): Coriolis/centrifugal + gravity + friction torques (rnea with q'' = 0)."""
     return rnea(robot, q, qd, np.zeros(robot.n), gravity=gravity, friction=friction, armature=False)
 
@@ -115,8 +121,14 @@ def gravity_torque(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 
 def forward_dynamics(
-    robot: Robot, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, *,
-    gravity: bool = True, friction: bool = True, armature: bool = True,
+    robot: Robot,
+    q: np.ndarray,
+    qd: np.ndarray,
+    tau: np.ndarray,
+    *,
+    gravity: bool = True,
+    friction: bool = True,
+    armature: bool = True,
 ) -> np.ndarray:
     """q'' = M(q)^-1 (tau - f(q, q')) from eq. (3), solved by Cholesky factorisation of M.
 
@@ -144,8 +156,10 @@ def forward_dynamics(
     try:
         factor = cho_factor(M, check_finite=False)
     except LinAlgError:
-        raise ValueError(f"the mass matrix M(q) of robot {robot.name!r} is not positive definite at q = {q} rad: "
-                         "give every joint something to move (link masses and inertias, or motor inertia Jm)") from None
+        raise ValueError(
+            f"the mass matrix M(q) of robot {robot.name!r} is not positive definite at q = {q} rad: "
+            "give every joint something to move (link masses and inertias, or motor inertia Jm)"
+        ) from None
     return cho_solve(factor, np.asarray(tau, dtype=float) - f, check_finite=False)
 
 

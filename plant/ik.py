@@ -32,12 +32,12 @@ Two-link arm (alpha = 0, d = 0): elbow = +1 is the solution with q2 > 0 (link 2 
 from link 1 about +z, so that, seen from +z and facing from the base to the tip, the elbow is on the
 right), elbow = -1 the one with q2 < 0.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
-
 from scipy.spatial.transform import Rotation
 
 from .kinematics import jacobian, link_frames, tool_pose
@@ -67,8 +67,7 @@ def is_puma_type(robot: Robot) -> bool:
 
 def is_planar_two_link(robot: Robot) -> bool:
     """Whether the robot is a planar two-link arm (2 joints, alpha = d = 0, no tool offset), as two_link_ik needs."""
-    return (robot.n == 2 and all(link.alpha == 0.0 and link.d == 0.0 for link in robot.links)
-            and not np.any(robot.tool))
+    return robot.n == 2 and all(link.alpha == 0.0 and link.d == 0.0 for link in robot.links) and not np.any(robot.tool)
 
 
 def _check_puma(robot: Robot) -> None:
@@ -174,9 +173,7 @@ def two_link_ik(robot: Robot, p: np.ndarray, elbow: int = +1) -> np.ndarray:
     if elbow not in (1, -1):
         raise ValueError(f"elbow must be +1 or -1, got {elbow!r}")
     if not is_planar_two_link(robot):
-        raise ValueError(
-            f"robot {robot.name!r} is not a planar two-link arm (2 joints, alpha = d = 0, no tool offset)"
-        )
+        raise ValueError(f"robot {robot.name!r} is not a planar two-link arm (2 joints, alpha = d = 0, no tool offset)")
     l1, l2 = robot.links[0].a, robot.links[1].a
     x, y = (float(v) for v in np.asarray(p, dtype=float)[:2])
     c = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
@@ -196,8 +193,13 @@ def joint_limit_centre(robot: Robot) -> np.ndarray:
 
 
 def numeric_ik(
-    robot: Robot, position: np.ndarray, orientation: np.ndarray | None = None, seed: np.ndarray | None = None,
-    *, tol: float = 1e-10, max_iter: int = 500,
+    robot: Robot,
+    position: np.ndarray,
+    orientation: np.ndarray | None = None,
+    seed: np.ndarray | None = None,
+    *,
+    tol: float = 1e-10,
+    max_iter: int = 500,
 ) -> np.ndarray:
     """Joint angles that put the controlled point at ``position`` (and the tool frame at ``orientation``).
 
@@ -219,8 +221,9 @@ def numeric_ik(
     if k not in (2, 3) or not np.all(np.isfinite(position)):
         raise ValueError(f"position must be 2 or 3 finite coordinates, got {position!r}")
     R_d = None if orientation is None else np.asarray(orientation, dtype=float)
-    if R_d is not None and (R_d.shape != (3, 3) or not np.allclose(R_d @ R_d.T, np.eye(3), atol=1e-9)
-                            or np.linalg.det(R_d) < 0):
+    if R_d is not None and (
+        R_d.shape != (3, 3) or not np.allclose(R_d @ R_d.T, np.eye(3), atol=1e-9) or np.linalg.det(R_d) < 0
+    ):
         raise ValueError("orientation must be a 3 x 3 rotation matrix")
     q0 = joint_limit_centre(robot) if seed is None else np.asarray(seed, dtype=float)
     if q0.shape != (robot.n,) or not np.all(np.isfinite(q0)):
@@ -249,9 +252,11 @@ def numeric_ik(
             if lam > 1e6:  # no step reduces the error: a minimum short of the target
                 break
     what = "position" if R_d is None else "pose"
-    raise ValueError(f"no joint angles found that put robot {robot.name!r} at the {what} {position.tolist()} from the "
-                     f"seed {np.round(q0, 6).tolist()} rad: the closest reached is {np.linalg.norm(e):.3g} (m, rad) "
-                     "away (out of reach, or give another seed)")
+    raise ValueError(
+        f"no joint angles found that put robot {robot.name!r} at the {what} {position.tolist()} from the "
+        f"seed {np.round(q0, 6).tolist()} rad: the closest reached is {np.linalg.norm(e):.3g} (m, rad) "
+        "away (out of reach, or give another seed)"
+    )
 
 
 def _wrap_array(angles: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ Frame i moves with link i in both. Twists and Jacobians are ordered [v; omega] a
 frame, v being the velocity of the controlled point (the robot's tool point); this is x' = J q' of the
 paper's eq. (1).
 """
+
 from __future__ import annotations
 
 import numpy as np

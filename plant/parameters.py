@@ -14,13 +14,14 @@ position + 1. An array is declared per joint (``per_joint=True``: one number per
 of a fixed size (``size=3``); a default that depends on the robot is ``None`` with ``robot_default``, a
 function of the :class:`~plant.robot.Robot` that gives it (:func:`robot_value`).
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ class Choices(tuple):
 
     descriptions: dict[str, str]
 
-    def __new__(cls, items: Mapping[str, str]) -> "Choices":
+    def __new__(cls, items: Mapping[str, str]) -> Choices:
         self = super().__new__(cls, items)
         self.descriptions = dict(items)
         return self
@@ -57,7 +58,7 @@ class Spec:
     items: tuple[str, ...] | None = None  # the names a str parameter may take (a Choices: with descriptions)
     per_joint: bool = False  # one number per joint (a single number applies to all)
     size: int | None = None  # an array of this many numbers
-    robot_default: Callable[["Robot"], Any] | None = None  # the value of a default None, from the robot
+    robot_default: Callable[[Robot], Any] | None = None  # the value of a default None, from the robot
 
 
 def parameter(default: Any, description: str, **spec: Any) -> Any:
@@ -70,7 +71,7 @@ def declared(cls_or_obj: Any) -> list[tuple[dataclasses.Field, Spec]]:
     return [(f, f.metadata[_KEY]) for f in dataclasses.fields(cls_or_obj) if _KEY in f.metadata]
 
 
-def robot_value(obj: Any, name: str, robot: "Robot") -> Any:
+def robot_value(obj: Any, name: str, robot: Robot) -> Any:
     """The value of parameter ``name`` of ``obj`` for ``robot``: its own, or its declared robot default."""
     value = getattr(obj, name)
     if value is None:

@@ -6,6 +6,7 @@ exact for a rigid payload: masses add, the centre of mass is the mass-weighted m
 the new centre of mass add by the parallel-axis theorem (I + m (|d|^2 E - d d^T) for a body whose centre of
 mass lies at d from it). The plant FMU does the same at initialisation (fmu_src/core/plant.c).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -29,9 +30,16 @@ def check_inertia(inertia) -> str | None:
     """
     I = inertia_matrix(inertia)
     scale = float(np.max(np.abs(I)))
-    minors = [I[0, 0], I[1, 1], I[2, 2], I[0, 0] * I[1, 1] - I[0, 1] ** 2, I[1, 1] * I[2, 2] - I[1, 2] ** 2,
-              I[0, 0] * I[2, 2] - I[0, 2] ** 2, np.linalg.det(I)]
-    if any(x < -1e-12 * scale ** degree for x, degree in zip(minors, (1, 1, 1, 2, 2, 2, 3))):
+    minors = [
+        I[0, 0],
+        I[1, 1],
+        I[2, 2],
+        I[0, 0] * I[1, 1] - I[0, 1] ** 2,
+        I[1, 1] * I[2, 2] - I[1, 2] ** 2,
+        I[0, 0] * I[2, 2] - I[0, 2] ** 2,
+        np.linalg.det(I),
+    ]
+    if any(x < -1e-12 * scale**degree for x, degree in zip(minors, (1, 1, 1, 2, 2, 2, 3))):
         return "not an inertia tensor (not positive semi-definite)"
     return None
 

@@ -16,6 +16,7 @@ At most :data:`MAX_JOINTS` = 7 revolute joints: one more than the six rows of a 
 which covers the arms in common use (six-joint industrial arms, seven-joint redundant arms such as the Panda).
 Every chain length up to it is exercised by the tests (2, 6 and 7 joints); a longer one would be untested.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -148,8 +149,9 @@ def _inertia(t: dict, where: str) -> np.ndarray:
     tol = 1e-12 + 1e-9 * float(np.sum(np.abs(moments)))
     shown = ", ".join(f"{v:.6g}" for v in moments)
     if moments[0] < -tol:
-        raise RobotDescriptionError(f"{where}: field 'I': the inertia tensor is not positive semi-definite "
-                                    f"(principal moments {shown} kg m^2)")
+        raise RobotDescriptionError(
+            f"{where}: field 'I': the inertia tensor is not positive semi-definite (principal moments {shown} kg m^2)"
+        )
     physical = t.get("I_physical", True)
     if not isinstance(physical, bool):
         raise RobotDescriptionError(f"{where}: field 'I_physical' must be true or false, got {physical!r}")
@@ -158,7 +160,8 @@ def _inertia(t: dict, where: str) -> np.ndarray:
             f"{where}: field 'I': principal moments {shown} kg m^2 break the triangle inequality "
             f"({moments[2]:.6g} > {moments[0]:.6g} + {moments[1]:.6g}): no rigid body has this inertia. Give the "
             "inertia about the centre of mass in the link frame, or set I_physical = false for a published "
-            "set of identified parameters that is not a rigid body's")
+            "set of identified parameters that is not a rigid body's"
+        )
     return inertia
 
 
@@ -207,12 +210,16 @@ def parse_robot(data: dict, source: str = "<dict>") -> Robot:
     if not all(isinstance(t, dict) for t in links_t):
         raise RobotDescriptionError(f"{source}: 'links' must be an array of tables ([[links]])")
     if len(links_t) > MAX_JOINTS:
-        raise RobotDescriptionError(f"{source}: {len(links_t)} [[links]] tables; at most {MAX_JOINTS} joints are "
-                                    "supported (one more than the six rows of a pose task)")
+        raise RobotDescriptionError(
+            f"{source}: {len(links_t)} [[links]] tables; at most {MAX_JOINTS} joints are "
+            "supported (one more than the six rows of a pose task)"
+        )
     convention = data.get("convention", "standard")
     if convention not in CONVENTIONS:
-        raise RobotDescriptionError(f"{source}: 'convention' must be one of {list(CONVENTIONS)} (standard DH, "
-                                    f"or Craig's modified DH), got {convention!r}")
+        raise RobotDescriptionError(
+            f"{source}: 'convention' must be one of {list(CONVENTIONS)} (standard DH, "
+            f"or Craig's modified DH), got {convention!r}"
+        )
     links = tuple(_link(t, f"{source}: link {i + 1}") for i, t in enumerate(links_t))
     tasks_t = data.get("tasks", {"position": [0, 1, 2]})
     if not isinstance(tasks_t, dict):
@@ -265,13 +272,17 @@ def standard_equivalent(robot: Robot) -> tuple[Robot, np.ndarray]:
         following = robot.links[i + 1] if i + 1 < robot.n else None
         a, alpha = (following.a, following.alpha) if following else (0.0, 0.0)
         Rx = _rot_x(alpha)
-        links.append(dataclasses.replace(link, a=a, alpha=alpha, r=Rx.T @ (link.r - np.array([a, 0.0, 0.0])),
-                                         I=Rx.T @ link.I @ Rx))
+        links.append(
+            dataclasses.replace(
+                link, a=a, alpha=alpha, r=Rx.T @ (link.r - np.array([a, 0.0, 0.0])), I=Rx.T @ link.I @ Rx
+            )
+        )
     B = np.eye(4)
     B[:3, :3] = _rot_x(robot.links[0].alpha)
     B[0, 3] = robot.links[0].a
-    equivalent = dataclasses.replace(robot, links=tuple(links), convention="standard",
-                                     gravity=B[:3, :3].T @ robot.gravity)
+    equivalent = dataclasses.replace(
+        robot, links=tuple(links), convention="standard", gravity=B[:3, :3].T @ robot.gravity
+    )
     return equivalent, B
 
 

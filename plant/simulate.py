@@ -6,6 +6,7 @@ ceil(H / h_int) equal RK4 substeps. A payload of the options is carried by the l
 (:func:`plant.payload.loaded`): the plant then differs from the robot description that a controller's model
 is made from.
 """
+
 from __future__ import annotations
 
 import math
@@ -28,13 +29,24 @@ class PlantOptions:
     friction: bool = parameter(True, "the plant includes friction")
     armature: bool = parameter(True, "the plant includes the motor armature")
     saturation: bool = parameter(True, "clip the torque at +-tau_max of the robot description")
-    h_int: float = parameter(1e-3, "internal RK4 step (Co-Simulation); a communication step H takes "
-                             "ceil(H/h_int) equal substeps", unit="s", min=0.0, min_open=True)
+    h_int: float = parameter(
+        1e-3,
+        "internal RK4 step (Co-Simulation); a communication step H takes ceil(H/h_int) equal substeps",
+        unit="s",
+        min=0.0,
+        min_open=True,
+    )
     payload_mass: float = parameter(0.0, "mass of a payload carried by the last link (0: none)", unit="kg", min=0.0)
-    payload_com: tuple = parameter((0.0, 0.0, 0.0), "centre of mass of the payload from the tool point, last link "
-                                   "frame, {axis}", unit="m", size=3)
-    payload_inertia: tuple = parameter((0.0,) * 6, "inertia of the payload about its centre of mass, last link frame: "
-                                       "Ixx, Iyy, Izz, Ixy, Iyz, Ixz, entry {i} (0: a point mass)", unit="kg.m2", size=6)
+    payload_com: tuple = parameter(
+        (0.0, 0.0, 0.0), "centre of mass of the payload from the tool point, last link frame, {axis}", unit="m", size=3
+    )
+    payload_inertia: tuple = parameter(
+        (0.0,) * 6,
+        "inertia of the payload about its centre of mass, last link frame: "
+        "Ixx, Iyy, Izz, Ixy, Iyz, Ixz, entry {i} (0: a point mass)",
+        unit="kg.m2",
+        size=6,
+    )
 
     def __post_init__(self) -> None:
         validate(self)
@@ -72,8 +84,13 @@ def substeps(H: float, h_int: float) -> int:
 
 
 def rk4_step(
-    robot: Robot, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, H: float,
-    h_int: float | None = None, opts: PlantOptions = PlantOptions(),
+    robot: Robot,
+    q: np.ndarray,
+    qd: np.ndarray,
+    tau: np.ndarray,
+    H: float,
+    h_int: float | None = None,
+    opts: PlantOptions = PlantOptions(),
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """Advance (q, q') over one communication step H with tau held, in RK4 substeps of at most h_int
     (default: ``opts.h_int``); returns (q, q', saturated).
@@ -110,5 +127,7 @@ def rk4_step(
 
 
 def _diverged(q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> str:
-    return (f"the state diverged (max |qd| = {np.max(np.abs(qd)):.3g} rad/s, max |tau| = {np.max(np.abs(tau)):.3g} "
-            "N m at the start of an RK4 substep, not finite after it): the torque input or the loop is unstable")
+    return (
+        f"the state diverged (max |qd| = {np.max(np.abs(qd)):.3g} rad/s, max |tau| = {np.max(np.abs(tau)):.3g} "
+        "N m at the start of an RK4 substep, not finite after it): the torque input or the loop is unstable"
+    )

@@ -20,6 +20,7 @@ negative on its reachable side. Inside the workspace this is minus the distance 
 the surface it violates most, which is the distance to the workspace wherever the nearest point of that
 surface is reachable (always for the annulus and the ball) and a lower bound of it elsewhere.
 """
+
 from __future__ import annotations
 
 import math
@@ -93,12 +94,19 @@ class Workspace:
         return max(s.distance(p) for s in self.surfaces.values())
 
     def region(self, p, tolerance: float = 1e-9) -> str:
-        """"inside", "on" or "beyond" (within ``tolerance`` m of the boundary counts as on it)."""
+        """ "inside", "on" or "beyond" (within ``tolerance`` m of the boundary counts as on it)."""
         d = self.distance(p)
         return "on" if abs(d) <= tolerance else ("inside" if d < 0 else "beyond")
 
-    def sample(self, region: str, rng: np.random.Generator, *, margin: float = 0.0, depth: float = 0.5,
-               surfaces: tuple[str, ...] | None = None) -> np.ndarray:
+    def sample(
+        self,
+        region: str,
+        rng: np.random.Generator,
+        *,
+        margin: float = 0.0,
+        depth: float = 0.5,
+        surfaces: tuple[str, ...] | None = None,
+    ) -> np.ndarray:
         """A random point in a region, by rejection:
 
         * "inside": uniform over the workspace at least ``margin`` from its boundary;
@@ -111,8 +119,10 @@ class Workspace:
         names = tuple(self.surfaces) if surfaces is None else surfaces
         unknown = [n for n in names if n not in self.surfaces]
         if region not in REGIONS or unknown or not names:
-            raise ValueError(f"region must be one of {REGIONS} and surfaces some of {tuple(self.surfaces)}, "
-                             f"got {region!r}, {names!r}")
+            raise ValueError(
+                f"region must be one of {REGIONS} and surfaces some of {tuple(self.surfaces)}, "
+                f"got {region!r}, {names!r}"
+            )
         c, R = self.outer.centre, self.outer.radius
         for _ in range(_TRIES):
             if region == "inside":
@@ -130,8 +140,10 @@ class Workspace:
             q = p + delta * s.normal(p)
             if abs(s.distance(q) - delta) < 1e-9 * max(1.0, delta):
                 return q
-        raise ValueError(f"no point {region} the {self.kind} workspace found in {_TRIES} tries (surfaces {names}, "
-                         f"margin {margin} m, depth {depth} m): widen the margin or depth, or choose other surfaces")
+        raise ValueError(
+            f"no point {region} the {self.kind} workspace found in {_TRIES} tries (surfaces {names}, "
+            f"margin {margin} m, depth {depth} m): widen the margin or depth, or choose other surfaces"
+        )
 
 
 def workspace(robot: Robot, reach: float | None = None, centre=None) -> Workspace:
@@ -146,14 +158,23 @@ def workspace(robot: Robot, reach: float | None = None, centre=None) -> Workspac
     if ik.is_planar_two_link(robot):
         l1, l2 = robot.links[0].a, robot.links[1].a
         o = np.zeros(2)
-        return Workspace("two-link annulus", {"outer": Sphere(o, l1 + l2), "inner": Sphere(o, abs(l1 - l2), inner=True)})
+        return Workspace(
+            "two-link annulus", {"outer": Sphere(o, l1 + l2), "inner": Sphere(o, abs(l1 - l2), inner=True)}
+        )
     if ik.is_puma_type(robot) and not np.any(robot.tool):
         d1, a2, a3, d3, d4 = ik._puma_dims(robot)
         L3 = math.hypot(a3, d4)
         c = np.array([0.0, 0.0, d1])
         outer = math.hypot(a2 + L3, d3)
-        return Workspace("PUMA shell and cylinder", {
-            "outer": Sphere(c, outer), "inner": Sphere(c, math.hypot(a2 - L3, d3), inner=True),
-            "cylinder": Cylinder(abs(d3), d1 - outer, d1 + outer)})
-    raise ValueError(f"robot {robot.name!r} has no workspace model (planar two-link and PUMA-type arms have one): "
-                     "give its reach (m) for a ball about the base")
+        return Workspace(
+            "PUMA shell and cylinder",
+            {
+                "outer": Sphere(c, outer),
+                "inner": Sphere(c, math.hypot(a2 - L3, d3), inner=True),
+                "cylinder": Cylinder(abs(d3), d1 - outer, d1 + outer),
+            },
+        )
+    raise ValueError(
+        f"robot {robot.name!r} has no workspace model (planar two-link and PUMA-type arms have one): "
+        "give its reach (m) for a ball about the base"
+    )

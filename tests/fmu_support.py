@@ -1,5 +1,6 @@
 """Driving the built FMUs through FMPy's low-level FMI 2.0 API, by variable name, with the log and the FMU's
 memory blocks (allocateMemory/freeMemory) tracked."""
+
 from __future__ import annotations
 
 import functools
@@ -10,7 +11,11 @@ import numpy as np
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
-    FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+    FMU2Model,
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
 from fmpy.logging import addLoggerProxy
@@ -20,14 +25,14 @@ from drrac_ctrl.fmu import DEFAULT_OUT, build_fmus
 __all__ = ["FMICallException", "Instance", "fmus"]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def fmus(fmi: int = 2) -> dict[str, dict[str, Path]]:
     """The eight FMUs of the built-in robots in FMI version ``fmi``, built (or found unchanged) in the
     generator's default folder (FMI 3.0: its fmi3/)."""
     return build_fmus(["puma560", "two_link", "ur5e", "panda"], DEFAULT_OUT, fmi=fmi)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _unpacked(path: Path):
     return read_model_description(str(path)), extract(str(path))
 
@@ -103,7 +108,7 @@ class Instance:
             vals = self.fmu.getInteger(vrs)
         return np.array(vals) if f"{base}[1]" in self.vr else vals[0]
 
-    def start(self, start_time: float = 0.0, **values) -> "Instance":
+    def start(self, start_time: float = 0.0, **values) -> Instance:
         """setupExperiment, set values, initialize."""
         self.fmu.setupExperiment(startTime=start_time)
         self.fmu.enterInitializationMode()

@@ -6,6 +6,7 @@ over the sample, so the joint motion over [t_k, t_k + Ts) is integrated exactly:
 q += q' Ts + q''* Ts^2 / 2, q' += q''* Ts. No dynamics model is involved: eq. (4) is assumed to linearise
 the arm perfectly, which is what the paper's two-link simulations (Figs. 3-5) do.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -68,8 +69,10 @@ def simulate(
     qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=float).reshape(n)
     steps = int(round(duration / Ts))
     shape = (steps + 1,)
-    out = {k: np.empty(shape + s) for k, s in
-           (("q", (n,)), ("qd", (n,)), ("qdd", (n,)), ("tip", (3,)), ("sigma", (rows.size,)))}
+    out = {
+        k: np.empty(shape + s)
+        for k, s in (("q", (n,)), ("qd", (n,)), ("qdd", (n,)), ("tip", (3,)), ("sigma", (rows.size,)))
+    }
     pos_err, rho_h, v_qd, v_qdd = (np.empty(shape) for _ in range(4))
 
     def rho_of(s: float) -> float:
@@ -86,6 +89,4 @@ def simulate(
         pos_err[k], rho_h[k], v_qd[k], v_qdd[k] = np.linalg.norm(eps), rho, v_min @ qd, v_min @ qdd
         q = q + qd * Ts + 0.5 * qdd * Ts**2
         qd = qd + qdd * Ts
-    return IdealLoopResult(
-        t=np.arange(steps + 1) * Ts, pos_err=pos_err, rho=rho_h, v_qd=v_qd, v_qdd=v_qdd, **out
-    )
+    return IdealLoopResult(t=np.arange(steps + 1) * Ts, pos_err=pos_err, rho=rho_h, v_qd=v_qd, v_qdd=v_qdd, **out)

@@ -1,5 +1,6 @@
 """Independent FMI importers run on the built FMUs: finding and running them, reading what they write, and
 what the numpy reference expects of a run on the FMUs' default settings."""
+
 from __future__ import annotations
 
 import csv
@@ -56,12 +57,15 @@ class Run:
     seconds: float = 0.0
 
     def describe(self) -> str:
-        return (f"$ {' '.join(self.cmd)}\nexit code {self.returncode} after {self.seconds:.2f} s\n"
-                f"stdout: {self.stdout[-2000:]}\nstderr: {self.stderr[-2000:]}")
+        return (
+            f"$ {' '.join(self.cmd)}\nexit code {self.returncode} after {self.seconds:.2f} s\n"
+            f"stdout: {self.stdout[-2000:]}\nstderr: {self.stderr[-2000:]}"
+        )
 
 
 def run_all(runs: dict[str, Run], timeout: float = 300.0) -> dict[str, Run]:
     """Run the commands, two at a time (the importers are single-threaded processes)."""
+
     def one(run: Run) -> None:
         t0 = time.perf_counter()
         p = subprocess.run(run.cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
@@ -134,8 +138,9 @@ def controller_outputs_at_defaults(path: Path) -> dict[str, float]:
     params = ControllerParams(**{k: v for k, v in start.items() if k in fields})
     ctrl = SampledController(robot_of(path), params)
     names = ("quat_d", "v_d", "a_d", "omega_d", "alpha_d")
-    out = ctrl.sample(_array(start, "q"), _array(start, "qd"), _array(start, "r_d"),
-                      **{n: _array(start, n) for n in names})
+    out = ctrl.sample(
+        _array(start, "q"), _array(start, "qd"), _array(start, "r_d"), **{n: _array(start, n) for n in names}
+    )
     expected = {"pos_err": out.pos_err, "ori_err": out.ori_err, "sigma_min": out.sigma_min, "rho": out.rho}
     for base, values in (("tau", out.tau), ("qdd_cmd", out.qdd_cmd), ("r", out.r), ("sigma", out.sigma)):
         expected.update({f"{base}[{i + 1}]": float(x) for i, x in enumerate(values)})
@@ -153,16 +158,18 @@ class PlantDefaults:
     h_int: float
 
     @classmethod
-    def of(cls, path: Path) -> "PlantDefaults":
+    def of(cls, path: Path) -> PlantDefaults:
         s = _start_values(path)
-        options = PlantOptions(**{f.name: s[f.name] if f.name in s else _array(s, f.name)
-                                  for f in dataclasses.fields(PlantOptions)})
+        options = PlantOptions(
+            **{f.name: s[f.name] if f.name in s else _array(s, f.name) for f in dataclasses.fields(PlantOptions)}
+        )
         return cls(robot_of(path), _array(s, "q0"), _array(s, "qd0"), options, float(s["h_int"]))
 
     @property
     def frictionless(self) -> bool:
         return not self.options.friction or all(
-            link.viscous == 0.0 and not any(link.coulomb) for link in self.robot.links)
+            link.viscous == 0.0 and not any(link.coulomb) for link in self.robot.links
+        )
 
     def held_at_rest(self) -> np.ndarray:
         """Joints that Coulomb friction holds at the start (zero torque, at rest, the others slipping); a joint

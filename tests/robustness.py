@@ -12,6 +12,7 @@ along the inner circle with the time constant |l1 - l2| / (r rho), r the PD loop
 scheme. :func:`slow_valley` marks the cases where that exceeds a tenth of the run, so that coming to rest
 within it is not to be expected.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -85,15 +86,24 @@ def run_case(case: Case, scheme: str) -> Outcome:
     from drrac_ctrl.scenario import load_scenario, run_scenario
 
     base = load_scenario("two-link-outside")
-    sc = dataclasses.replace(base, start={"q_deg": list(case.q0_deg)},
-                             setpoint={"kind": "step", "target": list(case.target)}, max_joint_speed=DIVERGED)
+    sc = dataclasses.replace(
+        base,
+        start={"q_deg": list(case.q0_deg)},
+        setpoint={"kind": "step", "target": list(case.target)},
+        max_joint_speed=DIVERGED,
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         run = run_scenario(sc, scheme, stop_time=DURATION)
     speeds = np.abs(columns(run.result, "plant.qd"))
     final = float(speeds[-1].max())
-    return Outcome(run.stopped is not None, run.stopped is None and final < AT_REST, float(speeds.max()), final,
-                   run.summary().passes)
+    return Outcome(
+        run.stopped is not None,
+        run.stopped is None and final < AT_REST,
+        float(speeds.max()),
+        final,
+        run.summary().passes,
+    )
 
 
 def main(argv: list[str]) -> int:
@@ -102,20 +112,24 @@ def main(argv: list[str]) -> int:
     n = int(argv[0]) if argv else 200
     todo = cases(n)
     slow = [slow_valley(c) for c in todo]
-    print(f"{n} cases ({', '.join(f'{sum(c.region == r for c in todo)} {r}' for r in REGIONS)}); {sum(slow)} of "
-          f"them with the target so near the base axis that coming to rest within {DURATION:g} s is not expected")
+    print(
+        f"{n} cases ({', '.join(f'{sum(c.region == r for c in todo)} {r}' for r in REGIONS)}); {sum(slow)} of "
+        f"them with the target so near the base axis that coming to rest within {DURATION:g} s is not expected"
+    )
     for scheme in (s for s in SCHEMES if s != "RAC"):
         outcomes = [run_case(c, scheme) for c in todo]
         diverged = {r: sum(1 for c, o in zip(todo, outcomes) if c.region == r and o.diverged) for r in REGIONS}
         rest = sum(o.at_rest for o in outcomes)
         rest_expected = sum(o.at_rest for o, sl in zip(outcomes, slow) if not sl)
         calm = [o for o in outcomes if not o.diverged]
-        print(f"{scheme}: {sum(o.diverged for o in outcomes)} diverged "
-              f"({', '.join(f'{r} {k}' for r, k in diverged.items())}); at rest at {DURATION:g} s: {rest} "
-              f"({rest_expected} of the {n - sum(slow)} others); of the runs that did not diverge: peak joint "
-              f"speed {max((o.peak_speed for o in calm), default=0):.1f} rad/s, passes through the singular "
-              f"configuration {sum(o.passes for o in calm)} in all, at most {max((o.passes for o in calm), default=0)}",
-              flush=True)
+        print(
+            f"{scheme}: {sum(o.diverged for o in outcomes)} diverged "
+            f"({', '.join(f'{r} {k}' for r, k in diverged.items())}); at rest at {DURATION:g} s: {rest} "
+            f"({rest_expected} of the {n - sum(slow)} others); of the runs that did not diverge: peak joint "
+            f"speed {max((o.peak_speed for o in calm), default=0):.1f} rad/s, passes through the singular "
+            f"configuration {sum(o.passes for o in calm)} in all, at most {max((o.passes for o in calm), default=0)}",
+            flush=True,
+        )
     return 0
 
 

@@ -8,6 +8,7 @@ Kinematics, dynamics, the plant integrator and every control law are compared ba
 and drrac_ctrl/ on random states that include exact singular configurations; the SVD is checked against
 its defining properties.
 """
+
 from __future__ import annotations
 
 import ctypes as ct
@@ -60,38 +61,112 @@ def _compiler() -> str:
 
 
 class Link(ct.Structure):
-    _fields_ = [("a", D), ("alpha", D), ("d", D), ("m", D), ("r", D * 3), ("I", D * 9), ("Jm", D), ("G", D),
-                ("B", D), ("Tc_pos", D), ("Tc_neg", D), ("qlim", D * 2), ("tau_max", D)]
+    _fields_ = [
+        ("a", D),
+        ("alpha", D),
+        ("d", D),
+        ("m", D),
+        ("r", D * 3),
+        ("I", D * 9),
+        ("Jm", D),
+        ("G", D),
+        ("B", D),
+        ("Tc_pos", D),
+        ("Tc_neg", D),
+        ("qlim", D * 2),
+        ("tau_max", D),
+    ]
 
 
 # drc_model_opts and (in mirrors) the parameter structs: made from the declarations the C structs are generated from.
 ModelOpts = model_opts_ctypes()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def mirrors(n: int, rows: int, tasks: int) -> SimpleNamespace:
     """The mirrors of the robot-sized types of a core built for n joints, tasks of up to `rows` rows and `tasks`
     tasks (robot_size.h), and each mirror with the C type it mirrors (compared in
     test_ctypes_mirrors_match_the_c_layout)."""
-    task = type("Task", (ct.Structure,),
-                {"_fields_": [("name", ct.c_char_p), ("m", ct.c_int), ("rows", ct.c_int * rows)]})
-    robot = type("RobotC", (ct.Structure,), {"_fields_": [
-        ("name", ct.c_char_p), ("n", ct.c_int), ("link", Link * n), ("base_R", D * 9), ("base_p", D * 3),
-        ("gravity", D * 3), ("tool", D * 3), ("n_tasks", ct.c_int), ("task", task * tasks)]})
-    ctrl_in = type("CtrlIn", (ct.Structure,), {"_fields_": [
-        ("q", D * n), ("qd", D * n), ("r_d", D * 3), ("quat_d", D * 4), ("v_d", D * 3), ("a_d", D * 3),
-        ("omega_d", D * 3), ("alpha_d", D * 3)]})
-    ctrl_out = type("CtrlOut", (ct.Structure,), {"_fields_": [
-        ("tau", D * n), ("qdd_cmd", D * n), ("r", D * 3), ("pos_err", D), ("ori_err", D), ("sigma", D * rows),
-        ("sigma_min", D), ("rho", D), ("deg_velocity", D * n), ("a_star", D * rows), ("qdd_est", D * n)]})
-    joint_state = type("JointState", (ct.Structure,),
-                       {"_fields_": [("tau", D * n), ("qd", D * n), ("started", ct.c_int)]})
+    task = type(
+        "Task", (ct.Structure,), {"_fields_": [("name", ct.c_char_p), ("m", ct.c_int), ("rows", ct.c_int * rows)]}
+    )
+    robot = type(
+        "RobotC",
+        (ct.Structure,),
+        {
+            "_fields_": [
+                ("name", ct.c_char_p),
+                ("n", ct.c_int),
+                ("link", Link * n),
+                ("base_R", D * 9),
+                ("base_p", D * 3),
+                ("gravity", D * 3),
+                ("tool", D * 3),
+                ("n_tasks", ct.c_int),
+                ("task", task * tasks),
+            ]
+        },
+    )
+    ctrl_in = type(
+        "CtrlIn",
+        (ct.Structure,),
+        {
+            "_fields_": [
+                ("q", D * n),
+                ("qd", D * n),
+                ("r_d", D * 3),
+                ("quat_d", D * 4),
+                ("v_d", D * 3),
+                ("a_d", D * 3),
+                ("omega_d", D * 3),
+                ("alpha_d", D * 3),
+            ]
+        },
+    )
+    ctrl_out = type(
+        "CtrlOut",
+        (ct.Structure,),
+        {
+            "_fields_": [
+                ("tau", D * n),
+                ("qdd_cmd", D * n),
+                ("r", D * 3),
+                ("pos_err", D),
+                ("ori_err", D),
+                ("sigma", D * rows),
+                ("sigma_min", D),
+                ("rho", D),
+                ("deg_velocity", D * n),
+                ("a_star", D * rows),
+                ("qdd_est", D * n),
+            ]
+        },
+    )
+    joint_state = type(
+        "JointState", (ct.Structure,), {"_fields_": [("tau", D * n), ("qd", D * n), ("started", ct.c_int)]}
+    )
     ctrl_params, plant_params = ctypes_struct("controller", n), ctypes_struct("plant", n)
-    c_types = {Link: "drc_link", task: "drc_task", robot: "drc_robot", ModelOpts: "drc_model_opts",
-               ctrl_params: "drc_ctrl_params", ctrl_in: "drc_ctrl_in", ctrl_out: "drc_ctrl_out",
-               joint_state: "drc_joint_state", plant_params: "drc_plant_params"}
-    return SimpleNamespace(Task=task, RobotC=robot, CtrlIn=ctrl_in, CtrlOut=ctrl_out, JointState=joint_state,
-                           CtrlParams=ctrl_params, PlantParams=plant_params, C_TYPES=c_types)
+    c_types = {
+        Link: "drc_link",
+        task: "drc_task",
+        robot: "drc_robot",
+        ModelOpts: "drc_model_opts",
+        ctrl_params: "drc_ctrl_params",
+        ctrl_in: "drc_ctrl_in",
+        ctrl_out: "drc_ctrl_out",
+        joint_state: "drc_joint_state",
+        plant_params: "drc_plant_params",
+    }
+    return SimpleNamespace(
+        Task=task,
+        RobotC=robot,
+        CtrlIn=ctrl_in,
+        CtrlOut=ctrl_out,
+        JointState=joint_state,
+        CtrlParams=ctrl_params,
+        PlantParams=plant_params,
+        C_TYPES=c_types,
+    )
 
 
 def mirrors_of(robot: plant.Robot) -> SimpleNamespace:
@@ -104,8 +179,10 @@ def _layout_c(c_types: dict) -> str:
     for cls, c in c_types.items():
         rows.append(f"sizeof({c})")
         rows += [f"offsetof({c}, {f}), sizeof((({c} *)0)->{f})" for f, _ in cls._fields_]
-    return ('#include <stddef.h>\n\n#include "control.h"\n#include "plant.h"\n\n'
-            "const size_t drc_test_layout[] = {\n    " + ",\n    ".join(rows) + ",\n};\n")
+    return (
+        '#include <stddef.h>\n\n#include "control.h"\n#include "plant.h"\n\n'
+        "const size_t drc_test_layout[] = {\n    " + ",\n    ".join(rows) + ",\n};\n"
+    )
 
 
 def _write_generated(out: Path, robot: plant.Robot) -> list[Path]:
@@ -175,8 +252,9 @@ class Core:
 
     def forward_dynamics(self, q, qd, tau, opts):
         qdd = np.zeros(self.n)
-        rc = self.lib.drc_forward_dynamics(self.prb, _p(_arr(q)), _p(_arr(qd)), _p(_arr(tau)),
-                                           ct.byref(ModelOpts(*opts)), _p(qdd))
+        rc = self.lib.drc_forward_dynamics(
+            self.prb, _p(_arr(q)), _p(_arr(qd)), _p(_arr(tau)), ct.byref(ModelOpts(*opts)), _p(qdd)
+        )
         assert rc == 0
         return qdd
 
@@ -189,8 +267,9 @@ class Core:
     def sample(self, params, inp, state=None):
         """One sample; ``state``: the memory of robust joint control, advanced in place (None: computed torque)."""
         out = self.m.CtrlOut()
-        self.lib.drc_ctrl_sample(self.prb, ct.byref(params), ct.byref(inp), None if state is None else ct.byref(state),
-                                 ct.byref(out))
+        self.lib.drc_ctrl_sample(
+            self.prb, ct.byref(params), ct.byref(inp), None if state is None else ct.byref(state), ct.byref(out)
+        )
         return out
 
     def check(self, params, inp=None) -> str | None:
@@ -237,14 +316,18 @@ def test_sources_compile_clean_pedantic(tmp_path):
     objdump = shutil.which("objdump")
     for f in files:
         obj = tmp_path / (f.stem + ".o")
-        res = subprocess.run([cc, *CFLAGS, f"-I{CORE}", f"-I{tmp_path}", "-c", str(f), "-o", str(obj)],
-                             capture_output=True, text=True)
+        res = subprocess.run(
+            [cc, *CFLAGS, f"-I{CORE}", f"-I{tmp_path}", "-c", str(f), "-o", str(obj)], capture_output=True, text=True
+        )
         assert res.returncode == 0, f"{f.name}:\n{res.stderr}"
         if objdump:  # objects in .data / .bss would be global mutable state (.data.rel.ro is read-only)
             table = subprocess.run([objdump, "-t", str(obj)], capture_output=True, text=True, check=True).stdout
-            writable = [line for line in table.splitlines()
-                        if " O " in line and any(f" {sec}" in line for sec in (".data\t", ".bss", ".data.rel\t",
-                                                                               ".data.rel.local"))]
+            writable = [
+                line
+                for line in table.splitlines()
+                if " O " in line
+                and any(f" {sec}" in line for sec in (".data\t", ".bss", ".data.rel\t", ".data.rel.local"))
+            ]
             assert not writable, f"{f.name} has mutable static data: {writable}"
     for f in CORE.glob("*.[ch]"):
         text = f.read_text()
@@ -439,8 +522,13 @@ def test_kinematics_match_reference(cores):
             q, qd = _random_q(robot, rng), rng.normal(size=robot.n) * 2.0
             T = plant.tool_pose(robot, q)
             R, p = core.tool_pose(q)
-            worst = max(worst, _rel(R, T[:3, :3]), _rel(p, T[:3, 3]), _rel(core.jacobian(q), plant.jacobian(robot, q)),
-                        _rel(core.jdot_qd(q, qd), plant.jdot_qd(robot, q, qd)))
+            worst = max(
+                worst,
+                _rel(R, T[:3, :3]),
+                _rel(p, T[:3, 3]),
+                _rel(core.jacobian(q), plant.jacobian(robot, q)),
+                _rel(core.jdot_qd(q, qd), plant.jdot_qd(robot, q, qd)),
+            )
     assert worst < 1e-13, worst
 
 
@@ -465,7 +553,10 @@ def test_dynamics_match_reference(cores):
                 _rel(core.rnea(q, qd, qdd, opts), tau),
                 _rel(core.bias(q, qd, opts), dynamics.bias(robot, q, qd, **kw)),
                 _rel(core.mass_matrix(q, opts), dynamics.mass_matrix(robot, q, armature=bool(a))),
-                _rel(core.forward_dynamics(q, qd, tau, opts), dynamics.forward_dynamics(robot, q, qd, tau, armature=bool(a), **kw)),
+                _rel(
+                    core.forward_dynamics(q, qd, tau, opts),
+                    dynamics.forward_dynamics(robot, q, qd, tau, armature=bool(a), **kw),
+                ),
             )
     assert worst < TOL, worst
 
@@ -531,11 +622,18 @@ def test_orientation_error_forms_match_reference(cores):
 def test_damping_and_speed_factor(cores):
     lib = cores["two_link"].lib
     for s in (0.0, 0.01, 0.02, 0.05, 0.3, 2.0):
-        assert lib.drc_damping(s, 0.02, 0.02, 1250.0) == pytest.approx(laws.damping(s, 0.02, 0.02, 1250.0),
-                                                                       rel=1e-15, abs=0)
+        assert lib.drc_damping(s, 0.02, 0.02, 1250.0) == pytest.approx(
+            laws.damping(s, 0.02, 0.02, 1250.0), rel=1e-15, abs=0
+        )
     assert lib.drc_damping(0.0, 0.02, 0.02, 1250.0) == pytest.approx(0.02 * math.exp(-0.5), rel=1e-15)
-    for e, kp, kd, vmax in ((0.0, 64, 16, 0.1), (0.5, 64, 16, 0.1), (0.01, 64, 16, 0.1), (0.5, 64, 0.0, 0.1),
-                            (0.5, 0.0, 16, 0.1), (0.5, 64, 16, 0.0)):
+    for e, kp, kd, vmax in (
+        (0.0, 64, 16, 0.1),
+        (0.5, 64, 16, 0.1),
+        (0.01, 64, 16, 0.1),
+        (0.5, 64, 0.0, 0.1),
+        (0.5, 0.0, 16, 0.1),
+        (0.5, 64, 16, 0.0),
+    ):
         ref = laws.speed_factor(np.array([e, 0.0]), kp, kd, vmax)
         assert lib.drc_speed_scale(kp, kd, vmax, e) == pytest.approx(ref, rel=1e-15, abs=0)
     assert lib.drc_speed_scale(64.0, 16.0, 0.1, 0.5) == pytest.approx(0.1 / (4.0 * 0.5), rel=1e-15)  # eq. (38)
@@ -549,18 +647,27 @@ def _random_params(robot: plant.Robot, task: str, scheme: str, form: str, rng: n
     default_damping = rng.random() < 0.5
     d = ControllerParams()
     kw = dict(
-        scheme=scheme, task=task, ori_error=form, Ts=float(rng.uniform(1e-3, 1e-2)),
-        kp_pos=float(rng.uniform(1.0, 200.0)), kd_pos=float(rng.uniform(1.0, 40.0)),
-        kp_ori=float(rng.uniform(1.0, 200.0)), kd_ori=float(rng.uniform(1.0, 40.0)),
+        scheme=scheme,
+        task=task,
+        ori_error=form,
+        Ts=float(rng.uniform(1e-3, 1e-2)),
+        kp_pos=float(rng.uniform(1.0, 200.0)),
+        kd_pos=float(rng.uniform(1.0, 40.0)),
+        kp_ori=float(rng.uniform(1.0, 200.0)),
+        kd_ori=float(rng.uniform(1.0, 40.0)),
         rho_max=d.rho_max if default_damping else float(rng.uniform(0.005, 0.05)),
         sigma_0=d.sigma_0 if default_damping else float(rng.uniform(0.0, 0.05)),
         rho_width=d.rho_width if default_damping else float(rng.uniform(200.0, 2000.0)),
         v_max=0.0 if rng.random() < 0.5 else float(rng.uniform(0.05, 1.0)),
         omega_max=0.0 if rng.random() < 0.5 else float(rng.uniform(0.05, 2.0)),
-        posture=bool(rng.integers(2)), kp_posture=float(rng.uniform(0.0, 50.0)),
+        posture=bool(rng.integers(2)),
+        kp_posture=float(rng.uniform(0.0, 50.0)),
         kd_posture=float(rng.uniform(0.0, 20.0)),
-        beta=float(rng.uniform(0.02, 0.5)), k_mu=float(rng.uniform(0.01, 1.0)),
-        gravity=bool(rng.integers(2)), friction=bool(rng.integers(2)), armature=bool(rng.integers(2)),
+        beta=float(rng.uniform(0.02, 0.5)),
+        k_mu=float(rng.uniform(0.01, 1.0)),
+        gravity=bool(rng.integers(2)),
+        friction=bool(rng.integers(2)),
+        armature=bool(rng.integers(2)),
     )
     params = ControllerParams(**kw)
     return params, ctypes_params("controller", robot, params)
@@ -573,8 +680,13 @@ def _random_inputs(robot: plant.Robot, rows: tuple[int, ...], rng: np.random.Gen
     T = plant.tool_pose(robot, q)
     pos = [r for r in rows if r < 3]
     nori = len(rows) - len(pos)
-    inp = dict(q=q, qd=qd, r_d=T[:3, 3][pos] + rng.normal(size=len(pos)) * rng.choice([0.0, 1e-3, 0.2]),
-               v_d=rng.normal(size=len(pos)) * 0.3, a_d=rng.normal(size=len(pos)))
+    inp = dict(
+        q=q,
+        qd=qd,
+        r_d=T[:3, 3][pos] + rng.normal(size=len(pos)) * rng.choice([0.0, 1e-3, 0.2]),
+        v_d=rng.normal(size=len(pos)) * 0.3,
+        a_d=rng.normal(size=len(pos)),
+    )
     if nori:
         kind = rng.integers(4)
         angle = (0.0, float(rng.uniform(0, 1e-6)), float(rng.uniform(0, 0.5)), float(rng.uniform(0.5, 2.8)))[kind]
@@ -582,15 +694,26 @@ def _random_inputs(robot: plant.Robot, rows: tuple[int, ...], rng: np.random.Gen
         axis /= np.linalg.norm(axis)
         qe = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * axis])
         R_d = orientation.quat_to_rot(*qe) @ T[:3, :3]
-        inp.update(quat_d=orientation.rot_to_quat(R_d) * rng.uniform(0.5, 2.0),
-                   omega_d=rng.normal(size=nori) * 0.3, alpha_d=rng.normal(size=nori))
+        inp.update(
+            quat_d=orientation.rot_to_quat(R_d) * rng.uniform(0.5, 2.0),
+            omega_d=rng.normal(size=nori) * 0.3,
+            alpha_d=rng.normal(size=nori),
+        )
     return inp
 
 
 def _c_inputs(core: Core, inp: dict):
     c = core.m.CtrlIn()
-    for name, size in (("q", core.n), ("qd", core.n), ("r_d", 3), ("quat_d", 4), ("v_d", 3), ("a_d", 3),
-                       ("omega_d", 3), ("alpha_d", 3)):
+    for name, size in (
+        ("q", core.n),
+        ("qd", core.n),
+        ("r_d", 3),
+        ("quat_d", 4),
+        ("v_d", 3),
+        ("a_d", 3),
+        ("omega_d", 3),
+        ("alpha_d", 3),
+    ):
         v = np.zeros(size)
         if name in inp:
             v[: len(inp[name])] = inp[name]
@@ -639,10 +762,15 @@ def test_controller_sample_matches_reference(cores, name, task, scheme, form):
             tau_scale = max(1.0, float(np.max(np.abs(M) @ np.abs(ref.qdd_cmd) + np.abs(f))))
             worst["tau"] = max(worst["tau"], float(np.max(np.abs(out.tau[:n] - ref.tau))) / tau_scale)
             worst["qdd"] = max(worst["qdd"], _rel(out.qdd_cmd[:n], ref.qdd_cmd))
-            other = dict(r=_rel(out.r, ref.r), pos_err=abs(out.pos_err - ref.pos_err),
-                         ori_err=abs(out.ori_err - ref.ori_err), sigma=_rel(out.sigma[:m], ref.sigma),
-                         sigma_min=abs(out.sigma_min - ref.sigma_min), rho=abs(out.rho - ref.rho),
-                         a_star=_rel(out.a_star[:m], ref.a_star))
+            other = dict(
+                r=_rel(out.r, ref.r),
+                pos_err=abs(out.pos_err - ref.pos_err),
+                ori_err=abs(out.ori_err - ref.ori_err),
+                sigma=_rel(out.sigma[:m], ref.sigma),
+                sigma_min=abs(out.sigma_min - ref.sigma_min),
+                rho=abs(out.rho - ref.rho),
+                a_star=_rel(out.a_star[:m], ref.a_star),
+            )
             # V^T q' is unique up to a rotation within each group of equal singular values (the null space
             # counting as sigma = 0), and up to sign for a simple one: compare the norm over each group.
             dv, dv_ref = np.asarray(out.deg_velocity[:n]), ref.deg_velocity
@@ -693,8 +821,20 @@ def test_resolve_matches_closed_forms(cores):
             with_posture = ref + N @ x0 + (N @ qd / dt if scheme == 3 else 0.0)  # DRRAC: N q' / dt no longer removed
             for posture, expect in ((None, ref), (x0, with_posture)):
                 qdd = np.zeros(n)
-                lib.drc_resolve(scheme, m, n, _p(s), _p(U.reshape(-1)), _p(V.reshape(-1)), _p(a), _p(qd), D(rho),
-                                D(dt), None if posture is None else _p(posture), _p(qdd))
+                lib.drc_resolve(
+                    scheme,
+                    m,
+                    n,
+                    _p(s),
+                    _p(U.reshape(-1)),
+                    _p(V.reshape(-1)),
+                    _p(a),
+                    _p(qd),
+                    D(rho),
+                    D(dt),
+                    None if posture is None else _p(posture),
+                    _p(qdd),
+                )
                 scale = max(1.0, np.max(np.abs(ref)), np.max(np.abs(expect)))  # N q'/dt cancels part of ref
                 assert np.max(np.abs(qdd - expect)) < tol * scale, (scheme, m, n, qdd, expect)
         # VRRAC: (J^T J + beta^2 I) q'' = J^T a - (beta^2/dt)(q' - q'_ref) with, for one mu^2 on every direction,
@@ -712,9 +852,24 @@ def test_resolve_matches_closed_forms(cores):
         tol = 1e-13 + 100 * np.finfo(float).eps * (np.linalg.cond(B) + cond * np.abs(qd_ref).max() / dt)
         for posture, expect in ((None, ref), (x0, ref + N @ x0 + N @ qd / dt)):
             qdd = np.zeros(n)
-            lib.drc_resolve_vrrac(m, n, _p(s), _p(U.reshape(-1)), _p(V.reshape(-1)), _p(a), _p(qd), _p(x_ff),
-                                  _p(x_fb), D(beta), D(rho), D(mu2), _p(np.r_[np.zeros(m - 1), kappa]), D(dt),
-                                  None if posture is None else _p(posture), _p(qdd))
+            lib.drc_resolve_vrrac(
+                m,
+                n,
+                _p(s),
+                _p(U.reshape(-1)),
+                _p(V.reshape(-1)),
+                _p(a),
+                _p(qd),
+                _p(x_ff),
+                _p(x_fb),
+                D(beta),
+                D(rho),
+                D(mu2),
+                _p(np.r_[np.zeros(m - 1), kappa]),
+                D(dt),
+                None if posture is None else _p(posture),
+                _p(qdd),
+            )
             scale = max(1.0, np.max(np.abs(ref)), np.max(np.abs(expect)))
             assert np.max(np.abs(qdd - expect)) < tol * scale, ("VRRAC", m, n, qdd, expect)
 
@@ -749,15 +904,42 @@ def _params(robot: plant.Robot, **kw):
     return p
 
 
-@pytest.mark.parametrize("key,value", [
-    ("scheme", 0), ("scheme", 5), ("Ts", 0.0), ("Ts", -0.003), ("Ts", math.nan), ("Ts", math.inf),
-    ("kp_pos", -1.0), ("kd_pos", -1e-9), ("kp_ori", -1.0), ("kd_ori", math.nan), ("rho_max", -0.02),
-    ("sigma_0", math.inf), ("rho_width", -1.0), ("v_max", -0.1), ("omega_max", -0.1), ("posture", 2),
-    ("kp_posture", -1.0), ("kd_posture", math.nan), ("ori_error", 0),
-    ("ori_error", 5), ("task", 2), ("task", -1), ("model.gravity", 2), ("model.friction", -1),
-    ("model.armature", 7), ("beta", 0.0), ("beta", -0.2), ("beta", math.inf), ("k_mu", 0.0), ("k_mu", -0.1),
-    ("k_mu", math.nan),
-])
+@pytest.mark.parametrize(
+    "key,value",
+    [
+        ("scheme", 0),
+        ("scheme", 5),
+        ("Ts", 0.0),
+        ("Ts", -0.003),
+        ("Ts", math.nan),
+        ("Ts", math.inf),
+        ("kp_pos", -1.0),
+        ("kd_pos", -1e-9),
+        ("kp_ori", -1.0),
+        ("kd_ori", math.nan),
+        ("rho_max", -0.02),
+        ("sigma_0", math.inf),
+        ("rho_width", -1.0),
+        ("v_max", -0.1),
+        ("omega_max", -0.1),
+        ("posture", 2),
+        ("kp_posture", -1.0),
+        ("kd_posture", math.nan),
+        ("ori_error", 0),
+        ("ori_error", 5),
+        ("task", 2),
+        ("task", -1),
+        ("model.gravity", 2),
+        ("model.friction", -1),
+        ("model.armature", 7),
+        ("beta", 0.0),
+        ("beta", -0.2),
+        ("beta", math.inf),
+        ("k_mu", 0.0),
+        ("k_mu", -0.1),
+        ("k_mu", math.nan),
+    ],
+)
 def test_bad_parameters_are_named(cores, key, value):
     msg = cores["puma560"].check(_params(cores["puma560"].robot, **{key: value}))
     assert msg is not None and msg.startswith(key), msg
@@ -773,11 +955,26 @@ def test_pose_task_on_planar_arm_is_rejected(cores):
 def test_bad_inputs_are_named(cores):
     puma, arm = cores["puma560"], cores["two_link"]
     pose = _params(puma.robot, task=1)
-    good = dict(q=np.full(6, 0.3), qd=np.zeros(6), r_d=np.array([0.4, 0.1, 0.3]), quat_d=np.array([1.0, 0, 0, 0]),
-                v_d=np.zeros(3), a_d=np.zeros(3), omega_d=np.zeros(3), alpha_d=np.zeros(3))
+    good = dict(
+        q=np.full(6, 0.3),
+        qd=np.zeros(6),
+        r_d=np.array([0.4, 0.1, 0.3]),
+        quat_d=np.array([1.0, 0, 0, 0]),
+        v_d=np.zeros(3),
+        a_d=np.zeros(3),
+        omega_d=np.zeros(3),
+        alpha_d=np.zeros(3),
+    )
     assert puma.check(pose, _c_inputs(puma, good)) is None
-    for name, index, value in (("q", 4, math.nan), ("qd", 0, math.inf), ("r_d", 2, math.nan), ("v_d", 1, -math.inf),
-                               ("a_d", 0, math.nan), ("omega_d", 1, math.nan), ("alpha_d", 2, math.inf)):
+    for name, index, value in (
+        ("q", 4, math.nan),
+        ("qd", 0, math.inf),
+        ("r_d", 2, math.nan),
+        ("v_d", 1, -math.inf),
+        ("a_d", 0, math.nan),
+        ("omega_d", 1, math.nan),
+        ("alpha_d", 2, math.inf),
+    ):
         bad = {k: v.copy() for k, v in good.items()}
         bad[name][index] = value
         msg = puma.check(pose, _c_inputs(puma, bad))
@@ -804,8 +1001,9 @@ def test_plant_validation(cores):
     lib.drc_plant_check_tau.restype = ct.c_char_p
 
     def check(**kw):
-        p = core.m.PlantParams(model=ModelOpts(1, 1, 1), saturation=kw.get("saturation", 1),
-                               h_int=kw.get("h_int", 1e-3))
+        p = core.m.PlantParams(
+            model=ModelOpts(1, 1, 1), saturation=kw.get("saturation", 1), h_int=kw.get("h_int", 1e-3)
+        )
         msg = lib.drc_plant_check_params(core.prb, ct.byref(p))
         return None if msg is None else msg.decode()
 

@@ -1,4 +1,5 @@
 """The ``drrac`` command, run as a subprocess the way a user runs it."""
+
 from __future__ import annotations
 
 import math
@@ -21,8 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def drrac(*args: str, check: bool = True) -> subprocess.CompletedProcess:
-    proc = subprocess.run([sys.executable, "-m", "drrac_ctrl.cli", *args], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "drrac_ctrl.cli", *args], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
     if check:
         assert proc.returncode == 0, f"drrac {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}"
     return proc
@@ -30,15 +32,30 @@ def drrac(*args: str, check: bool = True) -> subprocess.CompletedProcess:
 
 def test_list_names_every_scenario_with_its_figures():
     out = drrac("list").stdout
-    for name, figures in [("two-link-outside", "Figs. 3, 4"), ("two-link-singular", "Fig. 5"),
-                          ("puma-exp1", "Figs. 6, 7"), ("puma-exp2", "Figs. 8, 9"), ("puma-exp3", "Fig. 10")]:
+    for name, figures in [
+        ("two-link-outside", "Figs. 3, 4"),
+        ("two-link-singular", "Fig. 5"),
+        ("puma-exp1", "Figs. 6, 7"),
+        ("puma-exp2", "Figs. 8, 9"),
+        ("puma-exp3", "Fig. 10"),
+    ]:
         line = next(line for line in out.splitlines() if line.startswith(name + " "))
         assert figures in line
 
 
 def test_run_writes_summary_csv_and_plot(tmp_path):
-    proc = drrac("run", "two-link-outside", "--scheme", "darac,drrac", "--stop-time", "0.6",
-                 "--csv", str(tmp_path / "out.csv"), "--plot", str(tmp_path / "plots"))
+    proc = drrac(
+        "run",
+        "two-link-outside",
+        "--scheme",
+        "darac,drrac",
+        "--stop-time",
+        "0.6",
+        "--csv",
+        str(tmp_path / "out.csv"),
+        "--plot",
+        str(tmp_path / "plots"),
+    )
     out = proc.stdout
     assert "controller fmu, plant ideal" in out
     header = next(line for line in out.splitlines() if "DARAC" in line and "DRRAC" in line)
@@ -58,8 +75,18 @@ def test_run_writes_summary_csv_and_plot(tmp_path):
     png = (tmp_path / "plots" / "two-link-outside.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
     # Run again: the figure and the CSV files of the first run are overwritten, not refused.
-    drrac("run", "two-link-outside", "--scheme", "darac,drrac", "--stop-time", "0.05",
-          "--csv", str(tmp_path / "out.csv"), "--plot", str(tmp_path / "plots"))
+    drrac(
+        "run",
+        "two-link-outside",
+        "--scheme",
+        "darac,drrac",
+        "--stop-time",
+        "0.05",
+        "--csv",
+        str(tmp_path / "out.csv"),
+        "--plot",
+        str(tmp_path / "plots"),
+    )
     assert read_csv(tmp_path / "out-DRRAC.csv")["time"][-1] == pytest.approx(0.05)
 
 
@@ -132,12 +159,31 @@ def test_build_both_versions_and_run_on_either(tmp_path):
     of the FMI 2.0 run, byte for byte."""
     out = drrac("build", "--robot", "two_link", "--out", str(tmp_path / "fmu"), "--fmi", "2", "--fmi", "3").stdout
     assert [Path(line).relative_to(tmp_path / "fmu").as_posix() for line in out.split()] == [
-        "DRRAC_TwoLinkArm.fmu", "TwoLinkArm.fmu", "fmi3/DRRAC_TwoLinkArm.fmu", "fmi3/TwoLinkArm.fmu"]
+        "DRRAC_TwoLinkArm.fmu",
+        "TwoLinkArm.fmu",
+        "fmi3/DRRAC_TwoLinkArm.fmu",
+        "fmi3/TwoLinkArm.fmu",
+    ]
     csv = {}
     for fmi in ("2", "3"):
         csv[fmi] = tmp_path / f"fmi{fmi}.csv"
-        proc = drrac("run", "two-link-singular", "--scheme", "darac", "--plant", "fmu", "--stop-time", "0.3",
-                     "--fmu-dir", str(tmp_path / "fmu"), "--fmi", fmi, "--csv", str(csv[fmi]), "--no-progress")
+        proc = drrac(
+            "run",
+            "two-link-singular",
+            "--scheme",
+            "darac",
+            "--plant",
+            "fmu",
+            "--stop-time",
+            "0.3",
+            "--fmu-dir",
+            str(tmp_path / "fmu"),
+            "--fmi",
+            fmi,
+            "--csv",
+            str(csv[fmi]),
+            "--no-progress",
+        )
         assert f"controller fmu, plant fmu (FMI {fmi}.0)" in proc.stdout
     assert csv["3"].read_bytes() == csv["2"].read_bytes()
 
@@ -263,7 +309,9 @@ def test_outputs_that_cannot_be_written_are_refused_before_the_run(tmp_path, opt
 @pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc, where nothing can be created")
 def test_a_folder_that_cannot_be_created_is_refused_even_for_root(tmp_path):
     proc = drrac("run", "puma-exp2", "--plot", "/proc/drrac-plots", "--csv", str(tmp_path / "out.csv"), check=False)
-    assert proc.returncode == 1 and proc.stderr.startswith("drrac: error: --plot /proc/drrac-plots: cannot write in /proc")
+    assert proc.returncode == 1 and proc.stderr.startswith(
+        "drrac: error: --plot /proc/drrac-plots: cannot write in /proc"
+    )
     assert proc.stdout == "" and not list(tmp_path.iterdir())
 
 
@@ -293,8 +341,8 @@ def test_a_run_too_large_for_memory_is_refused_up_front(tmp_path):
 
 
 def test_the_summary_fits_100_columns_and_says_what_it_measures():
-    from drrac_ctrl.scenario import load_scenario, run_scenario, scenario_names
     from drrac_ctrl.laws import SCHEMES
+    from drrac_ctrl.scenario import load_scenario, run_scenario, scenario_names
     from drrac_ctrl.summary import WIDTH, format_summaries
 
     assert WIDTH == 100
@@ -307,7 +355,9 @@ def test_the_summary_fits_100_columns_and_says_what_it_measures():
         assert "sigma_min: the smallest singular value of the task Jacobian" in table
     out = drrac("run", "two-link-outside", "--plant", "fmu", check=False).stdout  # DARAC stops: the reason too
     assert "DARAC: stopped at t = " in out and max(len(line) for line in out.splitlines()) <= 100
-    out = drrac("run", "puma-exp2", "--scheme", "rac,darac,drrac,vrrac", "--stop-time", "0.1").stdout  # the longest title
+    out = drrac(
+        "run", "puma-exp2", "--scheme", "rac,darac,drrac,vrrac", "--stop-time", "0.1"
+    ).stdout  # the longest title
     assert max(len(line) for line in out.splitlines()) <= 100
 
 
@@ -333,12 +383,24 @@ def test_ctrl_c_keeps_the_finished_runs_and_the_rows_so_far(tmp_path, monkeypatc
     from drrac_ctrl.scenario import load_scenario, run_scenario
 
     monkeypatch.setattr(cli, "_Progress", _interrupting("DRRAC", 120))
-    code = cli.main(["run", "two-link-outside", "--scheme", "darac,drrac", "--csv", str(tmp_path / "out.csv"),
-                     "--plot", str(tmp_path / "plots")])
+    code = cli.main(
+        [
+            "run",
+            "two-link-outside",
+            "--scheme",
+            "darac,drrac",
+            "--csv",
+            str(tmp_path / "out.csv"),
+            "--plot",
+            str(tmp_path / "plots"),
+        ]
+    )
     captured = capsys.readouterr()
     assert code == 130
-    assert captured.err == (f"drrac: interrupted in DRRAC at t = 0.605 s; its 121 rows so far are in "
-                            f"{tmp_path / 'out-DRRAC.csv'}; finished: DARAC\n")
+    assert captured.err == (
+        f"drrac: interrupted in DRRAC at t = 0.605 s; its 121 rows so far are in "
+        f"{tmp_path / 'out-DRRAC.csv'}; finished: DARAC\n"
+    )
     assert [line.strip() for line in captured.out.splitlines()].count("DARAC") == 1  # the finished run's table
     assert "DRRAC" not in captured.out.split("run ended")[0].splitlines()[-1]
     assert (tmp_path / "plots" / "two-link-outside.png").read_bytes()[:4] == b"\x89PNG"
@@ -362,10 +424,26 @@ def test_sigint_to_a_running_command_exits_130_with_the_csv_so_far(tmp_path):
     leader, follower = pty.openpty()
     fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # tqdm draws nothing 0 wide
     # A shell that starts jobs in the background ignores SIGINT for them; Python then keeps it ignored.
-    proc = subprocess.Popen([sys.executable, "-m", "drrac_ctrl.cli", "run", "puma-exp2", "--scheme", "drrac",
-                             "--stop-time", "2000", "--csv", str(target)], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=follower, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "drrac_ctrl.cli",
+            "run",
+            "puma-exp2",
+            "--scheme",
+            "drrac",
+            "--stop-time",
+            "2000",
+            "--csv",
+            str(target),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=follower,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     os.close(follower)
     err = b""
     try:

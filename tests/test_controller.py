@@ -1,4 +1,5 @@
 """Sampled controller: a* (eq. 6), the law, computed torque (eq. 4), zero-order hold, validation."""
+
 import math
 import warnings
 
@@ -22,10 +23,12 @@ def two_link_dynamics(q, qd, qdd, g=9.81):
     lc1, lc2 = l1 / 2, l2 / 2
     I1, I2 = m1 * l1**2 / 12, m2 * l2**2 / 12
     c2, s2 = math.cos(q[1]), math.sin(q[1])
-    M = np.array([
-        [I1 + m1 * lc1**2 + I2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2), I2 + m2 * (lc2**2 + l1 * lc2 * c2)],
-        [I2 + m2 * (lc2**2 + l1 * lc2 * c2), I2 + m2 * lc2**2],
-    ])
+    M = np.array(
+        [
+            [I1 + m1 * lc1**2 + I2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2), I2 + m2 * (lc2**2 + l1 * lc2 * c2)],
+            [I2 + m2 * (lc2**2 + l1 * lc2 * c2), I2 + m2 * lc2**2],
+        ]
+    )
     h = m2 * l1 * lc2 * s2
     C = np.array([-h * (2 * qd[0] * qd[1] + qd[1] ** 2), h * qd[0] ** 2])
     c1, c12 = math.cos(q[0]), math.cos(q[0] + q[1])

@@ -29,10 +29,11 @@ a joint faster than the scenario's 100 rad/s, at 0.315 s ("outputs") or 0.35 s (
 regardless, libcosim and our master differ by less than 1e-15 rad in q up to 0.25 s, 5e-11 rad at 0.5 s,
 2e-5 rad at 0.7 s and 1 rad at 0.9 s, and the plant FMU itself refuses to go on about a second in, where the
 state has diverged (when exactly depends on rounding). So the Jacobi runs of that scenario end at 0.6 s and are
-compared up to where our master stops them, and the two-link loop is compared over more than a second on ``two-link-singular``
-(Jacobi, stable) and, with the container's sequential mode, on ``two-link-outside`` itself (Gauss-Seidel,
-as ``drrac run --plant fmu`` runs it).
+compared up to where our master stops them, and the two-link loop is compared over more than a second on
+``two-link-singular`` (Jacobi, stable) and, with the container's sequential mode, on ``two-link-outside`` itself
+(Gauss-Seidel, as ``drrac run --plant fmu`` runs it).
 """
+
 from __future__ import annotations
 
 import json
@@ -83,19 +84,28 @@ def _joints(m: Master) -> int:
     return sum(1 for name in m.component("plant").variables if name.startswith("q0["))
 
 
-def _ours(name: str, stop: float, ordering: str, initial_inputs: str,
-          fmi: int) -> tuple[dict[str, np.ndarray], bool]:
+def _ours(name: str, stop: float, ordering: str, initial_inputs: str, fmi: int) -> tuple[dict[str, np.ndarray], bool]:
     """Our master's q, q', tau rows; and whether it stopped the run at the scenario's joint speed limit."""
     sc = load_scenario(name)
     with _master(name, fmi) as m:
         n = _joints(m)
         try:
-            r, stopped = m.run(stop, sc.Ts, ordering=ordering, initial_inputs=initial_inputs,
-                               limits={"plant.qd": sc.max_joint_speed}), False
+            r, stopped = (
+                m.run(
+                    stop,
+                    sc.Ts,
+                    ordering=ordering,
+                    initial_inputs=initial_inputs,
+                    limits={"plant.qd": sc.max_joint_speed},
+                ),
+                False,
+            )
         except SimulationStopped as e:
             r, stopped = e.result, True
-    return {b: np.column_stack([r[f"{c}.{b}[{i + 1}]"] for i in range(n)])
-            for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))}, stopped
+    return {
+        b: np.column_stack([r[f"{c}.{b}[{i + 1}]"] for i in range(n)])
+        for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))
+    }, stopped
 
 
 def _libcosim(m: Master, stop: float, step: float) -> dict[str, np.ndarray]:
@@ -109,8 +119,11 @@ def _libcosim(m: Master, stop: float, step: float) -> dict[str, np.ndarray]:
     step_ns = round(step * 1e9)
     execution = CosimExecution.from_step_size(step_ns)
     slaves, index = [], {}
-    setters = {REAL: execution.real_initial_value, INTEGER: execution.integer_initial_value,
-               BOOLEAN: execution.boolean_initial_value}
+    setters = {
+        REAL: execution.real_initial_value,
+        INTEGER: execution.integer_initial_value,
+        BOOLEAN: execution.boolean_initial_value,
+    }
     for comp in m.components:
         slaves.append(CosimLocalSlave(fmu_path=str(comp.path), instance_name=comp.name))
         index[comp.name] = execution.add_local_slave(slaves[-1])
@@ -125,8 +138,10 @@ def _libcosim(m: Master, stop: float, step: float) -> dict[str, np.ndarray]:
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     n = _joints(m)
-    refs = {b: (index[c], [m.component(c).variables[f"{b}[{i + 1}]"].vr for i in range(n)])
-            for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))}
+    refs = {
+        b: (index[c], [m.component(c).variables[f"{b}[{i + 1}]"].vr for i in range(n)])
+        for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))
+    }
     rows: dict[str, list] = {b: [] for b in refs}
     for _ in range(round(stop / step)):
         assert execution.step(), execution.status()
@@ -156,8 +171,9 @@ def _ecos(m: Master, stop: float, step: float) -> dict[str, np.ndarray]:
                 values[f"{comp.name}::{name}"] = bool(value) if var.type == BOOLEAN else float(value)
     structure.add_parameter_set("start", values)
     n = _joints(m)
-    names = {b: [f"{c}::{b}[{i + 1}]" for i in range(n)] for c, b in (("plant", "q"), ("plant", "qd"),
-                                                                       ("controller", "tau"))}
+    names = {
+        b: [f"{c}::{b}[{i + 1}]" for i in range(n)] for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))
+    }
     rows: dict[str, list] = {b: [] for b in names}
     with EcosSimulation(structure=structure, step_size=step) as sim:
         sim.init(parameter_set="start")
@@ -168,8 +184,7 @@ def _ecos(m: Master, stop: float, step: float) -> dict[str, np.ndarray]:
     return {b: np.array(v) for b, v in rows.items()}
 
 
-def _container(m: Master, stop: float, step: float, folder: Path, sequential: bool,
-               fmi: int) -> dict[str, np.ndarray]:
+def _container(m: Master, stop: float, step: float, folder: Path, sequential: bool, fmi: int) -> dict[str, np.ndarray]:
     """Rows of FMPy's run of the container FMU holding both FMUs (row k: after the k-th step, k >= 1); an FMI
     3.0 container for FMI 3.0 FMUs."""
     from fmpy import simulate_fmu
@@ -181,31 +196,49 @@ def _container(m: Master, stop: float, step: float, folder: Path, sequential: bo
         shutil.copy(c.path, folder / c.path.name)
 
     def text(var, value) -> str:
-        return ("true" if value else "false") if var.type == BOOLEAN else repr(float(value)) if var.type == REAL \
+        return (
+            ("true" if value else "false")
+            if var.type == BOOLEAN
+            else repr(float(value))
+            if var.type == REAL
             else str(int(value))
+        )
 
     outputs = [f"{s}.{sv.name}" for s, sv, _, _ in m.connections]
     description = {
-        "name": "loop.fmu", "step_size": step, "sequential": sequential,
-        "auto_link": False, "auto_input": False, "auto_output": False,
+        "name": "loop.fmu",
+        "step_size": step,
+        "sequential": sequential,
+        "auto_link": False,
+        "auto_input": False,
+        "auto_output": False,
         "fmu": [files[c.name] for c in m.components],
         "link": [[files[s], sv.name, files[d], dv.name] for s, sv, d, dv in m.connections],
-        "start": [[files[c.name], name, text(c.variables[name], value)]
-                  for c in m.components for name, value in m.start_values(c.name).items()],
+        "start": [
+            [files[c.name], name, text(c.variables[name], value)]
+            for c in m.components
+            for name, value in m.start_values(c.name).items()
+        ],
         "output": [[files[s], sv.name, f"{s}.{sv.name}"] for s, sv, _, _ in m.connections],
     }
     (folder / "loop.json").write_text(json.dumps(description, indent=1))
     Assembly("loop.json", fmu_directory=folder).make_fmu(fmi_version=fmi)
-    result = simulate_fmu(str(folder / "loop.fmu"), stop_time=stop, step_size=step, output_interval=step,
-                          output=outputs)
+    result = simulate_fmu(
+        str(folder / "loop.fmu"), stop_time=stop, step_size=step, output_interval=step, output=outputs
+    )
     n = _joints(m)
     assert len(result) == round(stop / step) + 1 and result["time"][-1] == pytest.approx(stop)
-    return {b: np.column_stack([result[f"{c}.{b}[{i + 1}]"] for i in range(n)])[1:]
-            for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))}
+    return {
+        b: np.column_stack([result[f"{c}.{b}[{i + 1}]"] for i in range(n)])[1:]
+        for c, b in (("plant", "q"), ("plant", "qd"), ("controller", "tau"))
+    }
 
 
-@pytest.mark.parametrize("tool, name, stop, ordering, initial_inputs, diverges, fmi", LOOPS,
-                         ids=[f"{t}-fmi{loop[-1]}-{n}" for t, n, *loop in LOOPS])
+@pytest.mark.parametrize(
+    "tool, name, stop, ordering, initial_inputs, diverges, fmi",
+    LOOPS,
+    ids=[f"{t}-fmi{loop[-1]}-{n}" for t, n, *loop in LOOPS],
+)
 def test_tool_runs_the_loop_as_our_master(tool, name, stop, ordering, initial_inputs, diverges, fmi, tmp_path):
     step = load_scenario(name).Ts
     ours, stopped = _ours(name, stop, ordering, initial_inputs, fmi)
@@ -221,5 +254,5 @@ def test_tool_runs_the_loop_as_our_master(tool, name, stop, ordering, initial_in
     k = min(len(ours["q"]) - 1, len(theirs["q"]))
     assert k * step >= (0.3 if diverges else 1.0)
     for b in ("q", "qd"):
-        np.testing.assert_allclose(theirs[b][:k], ours[b][1:k + 1], rtol=0, atol=TOL, err_msg=f"plant.{b}")
+        np.testing.assert_allclose(theirs[b][:k], ours[b][1 : k + 1], rtol=0, atol=TOL, err_msg=f"plant.{b}")
     np.testing.assert_allclose(theirs["tau"][:k], ours["tau"][:k], rtol=TOL, atol=TOL, err_msg="controller.tau")

@@ -1,4 +1,5 @@
 """Rigid-body dynamics (paper eq. 3) against published numbers, energy identities and closed forms."""
+
 import dataclasses
 
 import numpy as np
@@ -9,7 +10,14 @@ from scipy.integrate import solve_ivp
 
 from plant import load_robot
 from plant.dynamics import (
-    bias, forward_dynamics, friction_torque, gravity_torque, kinetic_energy, mass_matrix, potential_energy, rnea,
+    bias,
+    forward_dynamics,
+    friction_torque,
+    gravity_torque,
+    kinetic_energy,
+    mass_matrix,
+    potential_energy,
+    rnea,
 )
 
 PUMA = load_robot("puma560")
@@ -18,8 +26,13 @@ TWO = load_robot("two_link")
 TWO_MOTORS = dataclasses.replace(
     TWO, links=tuple(dataclasses.replace(l, Jm=1e-4, G=-30.0, B=2e-4, Tc=(0.01, -0.02)) for l in TWO.links)
 )
-ROBOTS = {"puma": PUMA, "two_link": TWO, "two_link_motors": TWO_MOTORS, "ur5e": load_robot("ur5e"),
-          "panda": load_robot("panda")}  # the Panda: modified DH, seven joints, friction
+ROBOTS = {
+    "puma": PUMA,
+    "two_link": TWO,
+    "two_link_motors": TWO_MOTORS,
+    "ur5e": load_robot("ur5e"),
+    "panda": load_robot("panda"),
+}  # the Panda: modified DH, seven joints, friction
 QN = np.array([0, np.pi / 4, np.pi, 0, np.pi / 4, 0])
 
 angles = st.floats(-np.pi, np.pi, allow_nan=False)
@@ -40,10 +53,17 @@ def test_puma_inertia_diagonal_published():
     """Robotics Toolbox diag(p560.inertia(qn)), armature Jm G^2 included."""
     expected = [3.6594, 4.4137, 0.9378, 0.1925, 0.1713, 0.1941]
     np.testing.assert_allclose(np.diag(mass_matrix(PUMA, QN)), expected, atol=5e-5)
-    armature = [200e-6 * 62.6111**2, 200e-6 * 107.815**2, 200e-6 * 53.7063**2,
-                33e-6 * 76.0364**2, 33e-6 * 71.923**2, 33e-6 * 76.686**2]
-    np.testing.assert_allclose(mass_matrix(PUMA, QN) - mass_matrix(PUMA, QN, armature=False), np.diag(armature),
-                               atol=1e-15)
+    armature = [
+        200e-6 * 62.6111**2,
+        200e-6 * 107.815**2,
+        200e-6 * 53.7063**2,
+        33e-6 * 76.0364**2,
+        33e-6 * 71.923**2,
+        33e-6 * 76.686**2,
+    ]
+    np.testing.assert_allclose(
+        mass_matrix(PUMA, QN) - mass_matrix(PUMA, QN, armature=False), np.diag(armature), atol=1e-15
+    )
 
 
 def _two_link_closed_form(q, qd, qdd):
@@ -58,10 +78,12 @@ def _two_link_closed_form(q, qd, qdd):
     g = 9.81
     g1 = (m1 * c1 + m2 * l1) * g * np.cos(q[0]) + m2 * c2 * g * np.cos(q[0] + q[1])
     g2 = m2 * c2 * g * np.cos(q[0] + q[1])
-    return np.array([
-        M11 * qdd[0] + M12 * qdd[1] - h * (2 * qd[0] * qd[1] + qd[1] ** 2) + g1,
-        M12 * qdd[0] + M22 * qdd[1] + h * qd[0] ** 2 + g2,
-    ])
+    return np.array(
+        [
+            M11 * qdd[0] + M12 * qdd[1] - h * (2 * qd[0] * qd[1] + qd[1] ** 2) + g1,
+            M12 * qdd[0] + M22 * qdd[1] + h * qd[0] ** 2 + g2,
+        ]
+    )
 
 
 @settings(max_examples=25, deadline=None)
@@ -87,8 +109,15 @@ def test_mass_matrix_is_hessian_of_kinetic_energy(name, q):
     robot = ROBOTS[name]
     n, q = robot.n, q[: robot.n]
     E = np.eye(n)
-    H = np.array([[kinetic_energy(robot, q, E[i] + E[j]) - kinetic_energy(robot, q, E[i])
-                   - kinetic_energy(robot, q, E[j]) for j in range(n)] for i in range(n)])
+    H = np.array(
+        [
+            [
+                kinetic_energy(robot, q, E[i] + E[j]) - kinetic_energy(robot, q, E[i]) - kinetic_energy(robot, q, E[j])
+                for j in range(n)
+            ]
+            for i in range(n)
+        ]
+    )
     np.testing.assert_allclose(mass_matrix(robot, q), H, atol=1e-12)
 
 
@@ -97,8 +126,9 @@ def test_mass_matrix_is_hessian_of_kinetic_energy(name, q):
 def test_gravity_torque_is_gradient_of_potential(name, q):
     robot = ROBOTS[name]
     n, q, eps = robot.n, q[: robot.n], 1e-6
-    grad = [(potential_energy(robot, q + eps * e) - potential_energy(robot, q - eps * e)) / (2 * eps)
-            for e in np.eye(n)]
+    grad = [
+        (potential_energy(robot, q + eps * e) - potential_energy(robot, q - eps * e)) / (2 * eps) for e in np.eye(n)
+    ]
     np.testing.assert_allclose(gravity_torque(robot, q), grad, atol=1e-7)
     np.testing.assert_allclose(bias(robot, q, np.zeros(n), friction=False), gravity_torque(robot, q), atol=1e-12)
 
@@ -124,8 +154,9 @@ def test_velocity_terms_follow_lagrange(name, q, qd):
     robot = ROBOTS[name]
     n, q, qd, eps = robot.n, q[: robot.n], qd[: robot.n], 1e-6
     Mdot = (mass_matrix(robot, q + eps * qd) - mass_matrix(robot, q - eps * qd)) / (2 * eps)
-    dTdq = [(kinetic_energy(robot, q + eps * e, qd) - kinetic_energy(robot, q - eps * e, qd)) / (2 * eps)
-            for e in np.eye(n)]
+    dTdq = [
+        (kinetic_energy(robot, q + eps * e, qd) - kinetic_energy(robot, q - eps * e, qd)) / (2 * eps) for e in np.eye(n)
+    ]
     np.testing.assert_allclose(bias(robot, q, qd, gravity=False, friction=False), Mdot @ qd - dTdq, atol=1e-7)
 
 
@@ -139,7 +170,8 @@ def test_rnea_is_m_qdd_plus_bias(name, q, qd, qdd):
             rnea(robot, q, qd, qdd, **opts), mass_matrix(robot, q) @ qdd + bias(robot, q, qd, **opts), atol=1e-11
         )
     np.testing.assert_allclose(
-        rnea(robot, q, qd, qdd, armature=False), mass_matrix(robot, q, armature=False) @ qdd + bias(robot, q, qd),
+        rnea(robot, q, qd, qdd, armature=False),
+        mass_matrix(robot, q, armature=False) @ qdd + bias(robot, q, qd),
         atol=1e-11,
     )
 
@@ -163,8 +195,11 @@ def test_friction_link_side():
     f = friction_torque(PUMA, np.array([-0.5, 0, 0, 0, 0, 0]))
     assert f[0] == pytest.approx(-1.48e-3 * G**2 * 0.5 - 0.435 * G)
     q, qd = QN, np.array([0.5, -0.2, 0.3, -0.1, 0.0, 0.4])
-    np.testing.assert_allclose(rnea(PUMA, q, qd, np.zeros(6)) - rnea(PUMA, q, qd, np.zeros(6), friction=False),
-                               friction_torque(PUMA, qd), atol=1e-12)
+    np.testing.assert_allclose(
+        rnea(PUMA, q, qd, np.zeros(6)) - rnea(PUMA, q, qd, np.zeros(6), friction=False),
+        friction_torque(PUMA, qd),
+        atol=1e-12,
+    )
 
 
 def test_free_motion_conserves_energy():

@@ -2,6 +2,7 @@
 and against what FMI 3.0 adds: the same numbers through either interface (bit for bit), every paper scenario
 run alike in both versions, and the FMI 3.0 API where it differs from FMI 2.0 (instantiation, value counts,
 Int64 enumerations, the independent variable, event indicators as variables, what the FMUs refuse)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,10 +10,10 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Float64, fmi3ValueReference
+from fmu_support import Instance, fmus
 
 from drrac_ctrl.master import Master
 from drrac_ctrl.scenario import load_scenario, run_scenario
-from fmu_support import Instance, fmus
 
 SCENARIOS = ["puma-exp1", "puma-exp2", "puma-exp3", "two-link-outside", "two-link-singular"]
 
@@ -28,11 +29,16 @@ class Fmu3:
         # fmi3InstantiateModelExchange: asked for Model Exchange, it is loaded by its Co-Simulation identifier.
         cls = FMU3Model if model_exchange else FMU3Slave
         interface = (self.md.modelExchange if model_exchange else None) or self.md.coSimulation
-        self.fmu = cls(guid=instantiate.pop("token", self.md.guid), unzipDirectory=extract(str(path)),
-                       modelIdentifier=interface.modelIdentifier, instanceName=name)
+        self.fmu = cls(
+            guid=instantiate.pop("token", self.md.guid),
+            unzipDirectory=extract(str(path)),
+            modelIdentifier=interface.modelIdentifier,
+            instanceName=name,
+        )
         self.log: list[tuple[int, str]] = []
-        self.fmu.instantiate(logMessage=lambda env, status, category, message: self.log.append(
-            (status, message.decode())), **instantiate)
+        self.fmu.instantiate(
+            logMessage=lambda env, status, category, message: self.log.append((status, message.decode())), **instantiate
+        )
 
     def names(self, base: str) -> list[str]:
         return [f"{base}[{i}]" for i in range(1, 100) if f"{base}[{i}]" in self.vr] or [base]
@@ -41,13 +47,17 @@ class Fmu3:
         for base, value in values.items():
             names = self.names(base)
             vrs, vals = [self.vr[n] for n in names], list(np.atleast_1d(value))
-            {"Float64": self.fmu.setFloat64, "Boolean": self.fmu.setBoolean,
-             "Enumeration": self.fmu.setInt64}[self.type[names[0]]](vrs, vals)
+            {"Float64": self.fmu.setFloat64, "Boolean": self.fmu.setBoolean, "Enumeration": self.fmu.setInt64}[
+                self.type[names[0]]
+            ](vrs, vals)
 
     def get(self, base: str) -> np.ndarray:
         vrs = [self.vr[n] for n in self.names(base)]
-        return np.array({"Float64": self.fmu.getFloat64, "Boolean": self.fmu.getBoolean,
-                         "Enumeration": self.fmu.getInt64}[self.type[self.names(base)[0]]](vrs))
+        return np.array(
+            {"Float64": self.fmu.getFloat64, "Boolean": self.fmu.getBoolean, "Enumeration": self.fmu.getInt64}[
+                self.type[self.names(base)[0]]
+            ](vrs)
+        )
 
     def errors(self) -> list[str]:
         return [m for status, m in self.log if status >= 3]
@@ -66,6 +76,7 @@ def _started2(path, **values) -> Instance:
 
 
 # ---- the same numbers through either interface ----
+
 
 def test_controller_through_fmi3_equals_fmi2_under_changing_inputs():
     """PUMA controller, pose task, DARAC: random inputs, steps of Ts/2, Ts and 2 Ts (held inputs into a
@@ -163,16 +174,24 @@ def test_fmu_states_serialize_between_fmi3_instances():
 
 # ---- what the FMI 3.0 API adds, refused with a log line ----
 
-@pytest.mark.parametrize("kind, options, words", [
-    ("controller", dict(eventModeUsed=True), "eventModeUsed must be false"),
-    ("plant", dict(eventModeUsed=True), "hasEventMode"),
-    ("controller", dict(token="{00000000-0000-0000-0000-000000000000}"), "instantiationToken does not match"),
-])
+
+@pytest.mark.parametrize(
+    "kind, options, words",
+    [
+        ("controller", dict(eventModeUsed=True), "eventModeUsed must be false"),
+        ("plant", dict(eventModeUsed=True), "hasEventMode"),
+        ("controller", dict(token="{00000000-0000-0000-0000-000000000000}"), "instantiationToken does not match"),
+    ],
+)
 def test_instantiation_refused_with_the_reason(kind, options, words):
     log = []
     md = read_model_description(str(fmus(3)["Puma560"][kind]))
-    fmu = FMU3Slave(guid=options.pop("token", md.guid), unzipDirectory=extract(str(fmus(3)["Puma560"][kind])),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="x")
+    fmu = FMU3Slave(
+        guid=options.pop("token", md.guid),
+        unzipDirectory=extract(str(fmus(3)["Puma560"][kind])),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="x",
+    )
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(logMessage=lambda env, status, category, message: log.append(message.decode()), **options)
     assert any(words in m for m in log), log
@@ -183,18 +202,25 @@ def test_the_controller_has_no_model_exchange():
         Fmu3(fmus(3)["TwoLinkArm"]["controller"], model_exchange=True)
 
 
-@pytest.mark.parametrize("call, words", [
-    (lambda b: b.fmu.setFloat64([b.vr["q[2]"]], [float("nan")]), "q[2] = nan is not a finite number"),
-    (lambda b: b.fmu.setInt64([b.vr["ori_error"]], [2 ** 40]), "ori_error = 1099511627776 must be <= 4"),
-    (lambda b: b.fmu.fmi3GetFloat64(b.fmu.component, _vrs(b, "q[1]", "q[2]"), 2, (fmi3Float64 * 2)(), 1),
-     "nValues = 1"),
-    (lambda b: b.fmu.setFloat64([b.vr["time"]], [1.0]), "time is the independent variable"),
-    (lambda b: b.fmu.getInt32([b.vr["q[1]"]]), "no Int32 variables"),
-    (lambda b: b.fmu.getFloat64([b.vr["scheme"]]), "scheme (value reference"),
-    (lambda b: b.fmu.fmi3EnterEventMode(b.fmu.component), "not allowed in state StepMode"),
-    (lambda b: b.fmu.fmi3SetIntervalDecimal(b.fmu.component, _vrs(b, "Ts"), 1, (fmi3Float64 * 1)(0.003)),
-     "no Clock variables"),
-])
+@pytest.mark.parametrize(
+    "call, words",
+    [
+        (lambda b: b.fmu.setFloat64([b.vr["q[2]"]], [float("nan")]), "q[2] = nan is not a finite number"),
+        (lambda b: b.fmu.setInt64([b.vr["ori_error"]], [2**40]), "ori_error = 1099511627776 must be <= 4"),
+        (
+            lambda b: b.fmu.fmi3GetFloat64(b.fmu.component, _vrs(b, "q[1]", "q[2]"), 2, (fmi3Float64 * 2)(), 1),
+            "nValues = 1",
+        ),
+        (lambda b: b.fmu.setFloat64([b.vr["time"]], [1.0]), "time is the independent variable"),
+        (lambda b: b.fmu.getInt32([b.vr["q[1]"]]), "no Int32 variables"),
+        (lambda b: b.fmu.getFloat64([b.vr["scheme"]]), "scheme (value reference"),
+        (lambda b: b.fmu.fmi3EnterEventMode(b.fmu.component), "not allowed in state StepMode"),
+        (
+            lambda b: b.fmu.fmi3SetIntervalDecimal(b.fmu.component, _vrs(b, "Ts"), 1, (fmi3Float64 * 1)(0.003)),
+            "no Clock variables",
+        ),
+    ],
+)
 def test_refused_calls_say_why(call, words):
     """On a running controller (Step Mode), or, for the parameter, in Initialization Mode."""
     b = Fmu3(fmus(3)["TwoLinkArm"]["controller"])
@@ -213,6 +239,7 @@ def _vrs(b: Fmu3, *names: str):
 
 
 # ---- the master and the scenarios on either version ----
+
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_every_paper_scenario_runs_alike_in_fmi2_and_fmi3(name):

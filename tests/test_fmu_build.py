@@ -1,6 +1,7 @@
 """The FMU generator (drrac_ctrl.fmu, the command build_fmu.py): what it builds (valid, self-contained
 source-code FMUs with a binary, the interface as specified, FMI 2.0 and FMI 3.0), how fast, when it rebuilds,
 the command line, and the build-on-first-use cache."""
+
 from __future__ import annotations
 
 import os
@@ -17,12 +18,20 @@ import pytest
 from fmpy import read_model_description
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
+from fmu_support import Instance, fmus
 
 import plant
-from drrac_ctrl.fmu import (FMI3_SUBDIR, KINDS, SANITIZED_SUBDIR, FmuSpec, build_fmus, content_hash, ensure_fmus,
-                            fmi_headers_dir)
+from drrac_ctrl.fmu import (
+    FMI3_SUBDIR,
+    KINDS,
+    SANITIZED_SUBDIR,
+    FmuSpec,
+    build_fmus,
+    content_hash,
+    ensure_fmus,
+    fmi_headers_dir,
+)
 from drrac_ctrl.fmu.build import _guid
-from fmu_support import Instance, fmus
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = {"puma560": "Puma560", "two_link": "TwoLinkArm"}
@@ -39,7 +48,11 @@ def test_full_build_then_unchanged_rebuild(tmp_path):
     built = build_fmus(["puma560", "two_link"], tmp_path)
     full = time.perf_counter() - t0
     assert sorted(p.name for fm in built.values() for p in fm.values()) == [
-        "DRRAC_Puma560.fmu", "DRRAC_TwoLinkArm.fmu", "Puma560.fmu", "TwoLinkArm.fmu"]
+        "DRRAC_Puma560.fmu",
+        "DRRAC_TwoLinkArm.fmu",
+        "Puma560.fmu",
+        "TwoLinkArm.fmu",
+    ]
     assert sorted(os.listdir(tmp_path)) == sorted(p.name for fm in built.values() for p in fm.values())
     before = _mtimes(built)
     t0 = time.perf_counter()
@@ -57,8 +70,9 @@ def test_content_hash_follows_the_robot_data(tmp_path):
     copy.parent.mkdir()
     copy.write_text(desc)
     for kind in KINDS:  # identical data, identical hash (and GUID)
-        assert content_hash(FmuSpec(plant.load_robot(copy), kind)) == \
-            content_hash(FmuSpec(plant.load_robot("two_link"), kind))
+        assert content_hash(FmuSpec(plant.load_robot(copy), kind)) == content_hash(
+            FmuSpec(plant.load_robot("two_link"), kind)
+        )
     copy.write_text(desc.replace("m = 3.0", "m = 3.5"))
     heavier = build_fmus([copy], tmp_path / "a", kinds=["plant"])["TwoLinkArm"]["plant"]
     original = fmus()["TwoLinkArm"]["plant"]
@@ -79,8 +93,10 @@ def _wrapper(folder: Path, version: str) -> Path:
     script, new = folder / "cc", folder / "cc.new"
     folder.mkdir(parents=True, exist_ok=True)
     gcc = shutil.which("gcc") or shutil.which("cc")
-    new.write_text(f'#!/bin/sh\nif [ "$1" = --version ]; then echo . >> {folder / "versions"}; echo "{version}"; '
-                   f'exit 0; fi\necho "$@" >> {folder / "calls"}\nexec {gcc} "$@"\n')
+    new.write_text(
+        f'#!/bin/sh\nif [ "$1" = --version ]; then echo . >> {folder / "versions"}; echo "{version}"; '
+        f'exit 0; fi\necho "$@" >> {folder / "calls"}\nexec {gcc} "$@"\n'
+    )
     new.chmod(0o755)
     os.replace(new, script)
     return script
@@ -123,8 +139,12 @@ def test_the_compiler_is_asked_once_and_a_cache_hit_needs_none(tmp_path, monkeyp
 
 
 def test_sanitized_fmus_are_kept_apart(tmp_path):
-    run = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--robot", "two_link", "--out", str(tmp_path),
-                          "--sanitize"], capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "build_fmu.py"), "--robot", "two_link", "--out", str(tmp_path), "--sanitize"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     folder = tmp_path / SANITIZED_SUBDIR
     assert run.stdout.split() == [str(folder / f) for f in ("DRRAC_TwoLinkArm.fmu", "TwoLinkArm.fmu")]
@@ -151,8 +171,12 @@ def test_fmpy_validate_finds_no_problem(fmu):
 
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_fmpy_validate_on_the_command_line(fmi):
-    run = subprocess.run([sys.executable, "-m", "fmpy", "validate", str(fmus(fmi)["Puma560"]["controller"])],
-                         capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [sys.executable, "-m", "fmpy", "validate", str(fmus(fmi)["Puma560"]["controller"])],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 0 and "No problems found" in run.stdout, run.stdout + run.stderr
 
 
@@ -170,23 +194,63 @@ def test_controller_interface(name, fmi):
     v = _variables(path)
     vec = lambda base, m: [f"{base}[{i}]" for i in range(1, m + 1)]  # noqa: E731
     pose = "pose" in robot.tasks
-    inputs = vec("q", n) + vec("qd", n) + vec("r_d", k) + (vec("quat_d", 4) if pose else []) + vec("v_d", k) + \
-        vec("a_d", k) + vec("omega_d", 3) + vec("alpha_d", 3)
+    inputs = (
+        vec("q", n)
+        + vec("qd", n)
+        + vec("r_d", k)
+        + (vec("quat_d", 4) if pose else [])
+        + vec("v_d", k)
+        + vec("a_d", k)
+        + vec("omega_d", 3)
+        + vec("alpha_d", 3)
+    )
     assert [x for x in v if v[x].causality == "input"] == inputs
     rows = max(len(r) for r in robot.tasks.values())
-    outputs = vec("tau", n) + vec("qdd_cmd", n) + vec("qdd_est", n) + vec("r", 3) + \
-        ["pos_err", "ori_err", "sigma_min", "rho"] + vec("sigma", rows)
+    outputs = (
+        vec("tau", n)
+        + vec("qdd_cmd", n)
+        + vec("qdd_est", n)
+        + vec("r", 3)
+        + ["pos_err", "ori_err", "sigma_min", "rho"]
+        + vec("sigma", rows)
+    )
     assert [x for x in v if v[x].causality == "output"] == outputs
-    units = {"q": "rad", "qd": "rad/s", "r_d": "m", "v_d": "m/s", "a_d": "m/s2", "omega_d": "rad/s",
-             "alpha_d": "rad/s2", "tau": "N.m", "qdd_cmd": "rad/s2", "r": "m", "pos_err": "m", "ori_err": "rad",
-             "Ts": "s", "kp_pos": "1/s2", "kd_pos": "1/s", "kp_ori": "1/s2", "kd_ori": "1/s", "v_max": "m/s"}
+    units = {
+        "q": "rad",
+        "qd": "rad/s",
+        "r_d": "m",
+        "v_d": "m/s",
+        "a_d": "m/s2",
+        "omega_d": "rad/s",
+        "alpha_d": "rad/s2",
+        "tau": "N.m",
+        "qdd_cmd": "rad/s2",
+        "r": "m",
+        "pos_err": "m",
+        "ori_err": "rad",
+        "Ts": "s",
+        "kp_pos": "1/s2",
+        "kd_pos": "1/s",
+        "kp_ori": "1/s2",
+        "kd_ori": "1/s",
+        "v_max": "m/s",
+    }
     for x, var in v.items():
         if x.split("[")[0] in units:
             assert var.unit == units[x.split("[")[0]], x
     if pose:
         assert [float(v[x].start) for x in vec("quat_d", 4)] == [1.0, 0.0, 0.0, 0.0]
-    defaults = dict(Ts=0.003, kp_pos=64.0, kd_pos=16.0, kp_ori=64.0, kd_ori=16.0, rho_max=0.02, sigma_0=0.02,
-                    rho_width=1250.0, v_max=0.0)
+    defaults = dict(
+        Ts=0.003,
+        kp_pos=64.0,
+        kd_pos=16.0,
+        kp_ori=64.0,
+        kd_ori=16.0,
+        rho_max=0.02,
+        sigma_0=0.02,
+        rho_width=1250.0,
+        v_max=0.0,
+    )
     for x, value in defaults.items():
         assert v[x].causality == "parameter" and float(v[x].start) == value, x
     for x in ("kp_pos", "kd_pos", "kp_ori", "kd_ori", "rho_max", "rho_width", "v_max"):  # declared as enforced
@@ -220,8 +284,13 @@ def test_plant_interface(name, fmi):
     assert [x for x in v if v[x].causality == "input"] == vec("tau", n)
     assert [x for x in v if v[x].causality == "output"] == vec("q", n) + vec("qd", n) + vec("r", 3) + ["saturated"]
     assert [x for x in v if v[x].causality == "parameter"] == vec("q0", n) + vec("qd0", n) + [
-        "gravity", "friction", "armature", "saturation", "h_int", "payload_mass"] + vec("payload_com", 3) + \
-        vec("payload_inertia", 6)
+        "gravity",
+        "friction",
+        "armature",
+        "saturation",
+        "h_int",
+        "payload_mass",
+    ] + vec("payload_com", 3) + vec("payload_inertia", 6)
     assert float(v["h_int"].start) == 1e-3 and v["saturation"].start in ("true", True)
     # continuous states q, qd, in that order
     assert [d.variable.name for d in md.derivatives] == vec("qd", n) + [f"der(qd[{i}])" for i in range(1, n + 1)]
@@ -250,8 +319,11 @@ def test_value_reference_header_matches_the_model_description(fmu):
     in_header = {m[1]: int(m[0]) for m in re.findall(r"#define DRM_VR_\w+ (\d+)u /\* (.+?) \*/", header)}
     md = read_model_description(str(path))
     described = {v.name: v.valueReference for v in md.modelVariables}
-    added = {} if fmu[2] == 2 else {"time": len(in_header), **{
-        f"z[{k + 1}]": len(in_header) + 1 + k for k in range(len(md.eventIndicators))}}
+    added = (
+        {}
+        if fmu[2] == 2
+        else {"time": len(in_header), **{f"z[{k + 1}]": len(in_header) + 1 + k for k in range(len(md.eventIndicators))}}
+    )
     assert described == {**in_header, **added}
     if fmu[2] == 3:
         assert [u.variable.name for u in md.eventIndicators] == [f"z[{k + 1}]" for k in range(len(md.eventIndicators))]
@@ -275,8 +347,12 @@ def test_source_fmu_is_self_contained_and_fmpy_compile_builds_it(tmp_path, fmi):
                 out.writestr(info, z.read(info))
     sources = [f for f in md.buildConfigurations[0].sourceFileSets[0].sourceFiles]
     assert read_build_description(str(copy))[0].sourceFileSets[0].sourceFiles == sources
-    run = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(copy), "--all-warnings",
-                          "--warning-as-error"], capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, "-m", "fmpy", "compile", str(copy), "--all-warnings", "--warning-as-error"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     with zipfile.ZipFile(copy) as z:
         assert binary in z.namelist()
@@ -304,9 +380,24 @@ def test_sources_are_strict_c99(tmp_path):
             with zipfile.ZipFile(path) as z:
                 z.extractall(d)
             srcs = read_model_description(str(d)).buildConfigurations[0].sourceFileSets[0].sourceFiles
-            run = subprocess.run([cc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-fsyntax-only",
-                                  "-I", str(d / "sources"), "-I", str(fmi_headers_dir()),
-                                  *(str(d / "sources" / s) for s in srcs)], capture_output=True, text=True)
+            run = subprocess.run(
+                [
+                    cc,
+                    "-std=c99",
+                    "-pedantic",
+                    "-Wall",
+                    "-Wextra",
+                    "-Werror",
+                    "-fsyntax-only",
+                    "-I",
+                    str(d / "sources"),
+                    "-I",
+                    str(fmi_headers_dir()),
+                    *(str(d / "sources" / s) for s in srcs),
+                ],
+                capture_output=True,
+                text=True,
+            )
             assert run.returncode == 0, run.stderr
 
 
@@ -323,28 +414,56 @@ def test_binaries_have_no_mutable_global_state(tmp_path):
                 lib = tmp_path / Path(binary).name
                 lib.write_bytes(z.read(binary))
             table = subprocess.run([objdump, "-t", str(lib)], capture_output=True, text=True, check=True).stdout
-            writable = [line for line in table.splitlines() if " O " in line and line.split()[-1] not in startup
-                        and line.split()[3] in (".data", ".bss", ".data.rel", ".data.rel.local")]
+            writable = [
+                line
+                for line in table.splitlines()
+                if " O " in line
+                and line.split()[-1] not in startup
+                and line.split()[3] in (".data", ".bss", ".data.rel", ".data.rel.local")
+            ]
             assert not writable, f"{path.name} has mutable static data: {writable}"
 
 
 def test_command_line(tmp_path):
     custom = tmp_path / "arm.toml"
     custom.write_text((plant.robot.ROBOTS_DIR / "two_link.toml").read_text().replace('"TwoLinkArm"', '"MyArm"'))
-    run = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--robot", str(custom), "--out",
-                          str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "build_fmu.py"), "--robot", str(custom), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert sorted(os.listdir(tmp_path / "out")) == ["DRRAC_MyArm.fmu", "MyArm.fmu"]
     assert run.stdout.split() == [str(tmp_path / "out" / f) for f in ("DRRAC_MyArm.fmu", "MyArm.fmu")]
-    run = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--robot", str(custom), "--out",
-                          str(tmp_path / "both"), "--fmi", "2", "--fmi", "3"], capture_output=True, text=True,
-                         timeout=120)
+    run = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "build_fmu.py"),
+            "--robot",
+            str(custom),
+            "--out",
+            str(tmp_path / "both"),
+            "--fmi",
+            "2",
+            "--fmi",
+            "3",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
-    assert run.stdout.split() == [str(tmp_path / "both" / d / f) for d in ("", FMI3_SUBDIR)
-                                  for f in ("DRRAC_MyArm.fmu", "MyArm.fmu")]
+    assert run.stdout.split() == [
+        str(tmp_path / "both" / d / f) for d in ("", FMI3_SUBDIR) for f in ("DRRAC_MyArm.fmu", "MyArm.fmu")
+    ]
     assert [read_model_description(f).fmiVersion for f in run.stdout.split()] == ["2.0", "2.0", "3.0", "3.0"]
-    run = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--robot", "no_such_robot", "--out",
-                          str(tmp_path / "out")], capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "build_fmu.py"), "--robot", "no_such_robot", "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 1 and "no built-in robot 'no_such_robot'" in run.stderr
 
 

@@ -2,8 +2,10 @@
 
 Back to back on > 1000 random states (30 % exactly singular), the sampling semantics (sample k computed by
 the step that starts at k Ts, outputs held, any communication step holding its inputs into the samples
-it contains, strict_sampling), the FMI call sequence, reset, FMU states, independent instances and every kind of bad input.
+it contains, strict_sampling), the FMI call sequence, reset, FMU states, independent instances and every kind of
+bad input.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -14,12 +16,12 @@ import warnings
 
 import numpy as np
 import pytest
+from fmu_support import FMICallException, Instance, fmus
 
 import plant
 from drrac_ctrl import orientation
 from drrac_ctrl.controller import ControllerParams, SampledController
 from drrac_ctrl.laws import SCHEMES
-from fmu_support import FMICallException, Instance, fmus
 
 ROBOTS = {"puma560": "Puma560", "two_link": "TwoLinkArm"}
 TS = 0.003
@@ -42,6 +44,7 @@ def _close(a, ref) -> bool:
 
 
 # ---- random parameters and states, with exact singularities ----
+
 
 def _singular_q(robot: plant.Robot, rows: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
     """A configuration where the task Jacobian loses rank exactly."""
@@ -74,22 +77,36 @@ def _state(robot: plant.Robot, rows: tuple[int, ...], rng: np.random.Generator) 
     T = plant.tool_pose(robot, q)
     pos = [r for r in rows if r < 3]
     nori = len(rows) - len(pos)
-    inp = dict(q=q, qd=rng.normal(size=robot.n) * rng.choice([0.0, 1.0]),
-               r_d=T[:3, 3][pos] + rng.normal(size=len(pos)) * rng.choice([0.0, 1e-3, 0.2]),
-               v_d=rng.normal(size=len(pos)) * 0.3, a_d=rng.normal(size=len(pos)))
+    inp = dict(
+        q=q,
+        qd=rng.normal(size=robot.n) * rng.choice([0.0, 1.0]),
+        r_d=T[:3, 3][pos] + rng.normal(size=len(pos)) * rng.choice([0.0, 1e-3, 0.2]),
+        v_d=rng.normal(size=len(pos)) * 0.3,
+        a_d=rng.normal(size=len(pos)),
+    )
     if nori:
         angle = rng.choice([0.0, 1e-7, rng.uniform(0, 2.5)])
         axis = rng.normal(size=3)
         R_d = orientation.quat_to_rot(math.cos(angle / 2), *(math.sin(angle / 2) * axis / np.linalg.norm(axis)))
-        inp.update(quat_d=orientation.rot_to_quat(R_d @ T[:3, :3]) * rng.uniform(0.5, 2.0),
-                   omega_d=rng.normal(size=nori) * 0.3, alpha_d=rng.normal(size=nori))
+        inp.update(
+            quat_d=orientation.rot_to_quat(R_d @ T[:3, :3]) * rng.uniform(0.5, 2.0),
+            omega_d=rng.normal(size=nori) * 0.3,
+            alpha_d=rng.normal(size=nori),
+        )
     return inp, singular
 
 
 def _fmu_inputs(inst: Instance, robot: plant.Robot, inp: dict, rng: np.random.Generator) -> dict:
     """The FMU's inputs for a reference input set; inputs the task does not use get random values."""
-    out = dict(q=inp["q"], qd=inp["qd"], r_d=inp["r_d"], v_d=inp["v_d"], a_d=inp["a_d"],
-               omega_d=inp.get("omega_d", rng.normal(size=3)), alpha_d=inp.get("alpha_d", rng.normal(size=3)))
+    out = dict(
+        q=inp["q"],
+        qd=inp["qd"],
+        r_d=inp["r_d"],
+        v_d=inp["v_d"],
+        a_d=inp["a_d"],
+        omega_d=inp.get("omega_d", rng.normal(size=3)),
+        alpha_d=inp.get("alpha_d", rng.normal(size=3)),
+    )
     if "quat_d[1]" in inst.vr:
         out["quat_d"] = inp.get("quat_d", rng.normal(size=4))
     return out
@@ -98,16 +115,32 @@ def _fmu_inputs(inst: Instance, robot: plant.Robot, inp: dict, rng: np.random.Ge
 def _params(inst: Instance, robot: plant.Robot, task: str, scheme: str, rng: np.random.Generator):
     """(ControllerParams, the same as FMU parameter values)."""
     form = str(rng.choice(orientation.ORIENTATION_FORMS)) if task == "pose" else "theta"
-    kw = dict(scheme=scheme, task=task, ori_error=form, Ts=float(rng.uniform(1e-3, 1e-2)),
-              kp_pos=float(rng.uniform(1, 200)), kd_pos=float(rng.uniform(1, 40)),
-              kp_ori=float(rng.uniform(1, 200)), kd_ori=float(rng.uniform(1, 40)),
-              rho_max=float(rng.uniform(0.005, 0.05)), sigma_0=float(rng.uniform(0, 0.05)),
-              rho_width=float(rng.uniform(200, 2000)), v_max=float(rng.choice([0.0, rng.uniform(0.05, 1.0)])),
-              omega_max=float(rng.choice([0.0, rng.uniform(0.05, 2.0)])),
-              beta=float(rng.uniform(0.02, 0.5)), k_mu=float(rng.uniform(0.01, 1.0)),
-              gravity=bool(rng.integers(2)), friction=bool(rng.integers(2)), armature=bool(rng.integers(2)))
-    fmu = dict(kw, scheme=_enum(inst, "Scheme", scheme), task=_enum(inst, "Task", task),
-               ori_error=_enum(inst, "OriError", form))
+    kw = dict(
+        scheme=scheme,
+        task=task,
+        ori_error=form,
+        Ts=float(rng.uniform(1e-3, 1e-2)),
+        kp_pos=float(rng.uniform(1, 200)),
+        kd_pos=float(rng.uniform(1, 40)),
+        kp_ori=float(rng.uniform(1, 200)),
+        kd_ori=float(rng.uniform(1, 40)),
+        rho_max=float(rng.uniform(0.005, 0.05)),
+        sigma_0=float(rng.uniform(0, 0.05)),
+        rho_width=float(rng.uniform(200, 2000)),
+        v_max=float(rng.choice([0.0, rng.uniform(0.05, 1.0)])),
+        omega_max=float(rng.choice([0.0, rng.uniform(0.05, 2.0)])),
+        beta=float(rng.uniform(0.02, 0.5)),
+        k_mu=float(rng.uniform(0.01, 1.0)),
+        gravity=bool(rng.integers(2)),
+        friction=bool(rng.integers(2)),
+        armature=bool(rng.integers(2)),
+    )
+    fmu = dict(
+        kw,
+        scheme=_enum(inst, "Scheme", scheme),
+        task=_enum(inst, "Task", task),
+        ori_error=_enum(inst, "OriError", form),
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # random gains may be badly damped: irrelevant here
         return SampledController(robot, ControllerParams(**kw)), fmu
@@ -159,6 +192,7 @@ def test_matches_reference_controller(name, task, scheme):
 
 
 # ---- sampling semantics ----
+
 
 def _ramp_inputs(robot: plant.Robot, t: float) -> dict:
     """Smoothly time-varying inputs, so that every sample differs."""
@@ -310,12 +344,33 @@ def test_simulate_on_the_command_line_with_an_input_file(tmp_path):
         for i in range(len(inputs[0][key])):
             columns[f"{key}[{i + 1}]"] = [inp[key][i] for inp in inputs]
     csv_in, csv_out = tmp_path / "in.csv", tmp_path / "out.csv"
-    csv_in.write_text(",".join(f'"{c}"' for c in columns) + "\n" + "\n".join(
-        ",".join(repr(float(columns[c][j])) for c in columns) for j in range(len(times))) + "\n")
+    csv_in.write_text(
+        ",".join(f'"{c}"' for c in columns)
+        + "\n"
+        + "\n".join(",".join(repr(float(columns[c][j])) for c in columns) for j in range(len(times)))
+        + "\n"
+    )
     path = fmus()["TwoLinkArm"]["controller"]
-    run = subprocess.run([sys.executable, "-m", "fmpy", "simulate", str(path), "--input-file", str(csv_in),
-                          "--stop-time", "0.03", "--output-interval", "0.001", "--output-file", str(csv_out)],
-                         capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fmpy",
+            "simulate",
+            str(path),
+            "--input-file",
+            str(csv_in),
+            "--stop-time",
+            "0.03",
+            "--output-interval",
+            "0.001",
+            "--output-file",
+            str(csv_out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 0, run.stderr
     out = np.genfromtxt(csv_out, delimiter=",", names=True, deletechars="")
     ref = SampledController(robot)
@@ -332,6 +387,7 @@ def test_simulate_on_the_command_line_with_an_input_file(tmp_path):
 
 
 # ---- FMI call sequence, reset, FMU states, instances ----
+
 
 def test_calls_in_the_wrong_state_are_errors_with_a_reason():
     inst = _controller("two_link")
@@ -385,12 +441,15 @@ def test_model_exchange_and_wrong_guid_are_refused():
     inst = _controller("two_link")
     unzipdir = inst.fmu.unzipDirectory
     inst.free()
-    me = FMU2Model(guid=inst.md.guid, unzipDirectory=unzipdir, modelIdentifier="DRRAC_TwoLinkArm",
-                   instanceName="me")
+    me = FMU2Model(guid=inst.md.guid, unzipDirectory=unzipdir, modelIdentifier="DRRAC_TwoLinkArm", instanceName="me")
     with pytest.raises(Exception, match="Failed to instantiate"):
         me.instantiate()
-    bad = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=unzipdir,
-                    modelIdentifier="DRRAC_TwoLinkArm", instanceName="bad")
+    bad = FMU2Slave(
+        guid="{00000000-0000-0000-0000-000000000000}",
+        unzipDirectory=unzipdir,
+        modelIdentifier="DRRAC_TwoLinkArm",
+        instanceName="bad",
+    )
     with pytest.raises(Exception, match="Failed to instantiate"):
         bad.instantiate()
     assert path.exists()
@@ -478,10 +537,30 @@ def test_two_instances_are_independent():
 
 # ---- bad inputs and parameters ----
 
-BAD_PARAMETERS = [("kp_pos", -1.0), ("kd_pos", -0.5), ("kp_ori", -1.0), ("kd_ori", -2.0), ("Ts", 0.0),
-                  ("Ts", -0.003), ("Ts", math.inf), ("rho_max", -0.01), ("rho_width", -1.0), ("v_max", -0.1),
-                  ("omega_max", -0.1), ("sigma_0", math.nan), ("kp_pos", math.nan), ("scheme", 0), ("scheme", 5), ("ori_error", 5),
-                  ("ori_error", 0), ("task", 3), ("beta", 0.0), ("beta", -0.1), ("k_mu", -0.1), ("k_mu", math.nan)]
+BAD_PARAMETERS = [
+    ("kp_pos", -1.0),
+    ("kd_pos", -0.5),
+    ("kp_ori", -1.0),
+    ("kd_ori", -2.0),
+    ("Ts", 0.0),
+    ("Ts", -0.003),
+    ("Ts", math.inf),
+    ("rho_max", -0.01),
+    ("rho_width", -1.0),
+    ("v_max", -0.1),
+    ("omega_max", -0.1),
+    ("sigma_0", math.nan),
+    ("kp_pos", math.nan),
+    ("scheme", 0),
+    ("scheme", 5),
+    ("ori_error", 5),
+    ("ori_error", 0),
+    ("task", 3),
+    ("beta", 0.0),
+    ("beta", -0.1),
+    ("k_mu", -0.1),
+    ("k_mu", math.nan),
+]
 
 
 @pytest.mark.parametrize("name,value", BAD_PARAMETERS)
@@ -495,9 +574,19 @@ def test_bad_parameter_is_an_error_naming_it(name, value):
     inst.free()
 
 
-@pytest.mark.parametrize("name,value", [("q", math.nan), ("qd", math.inf), ("r_d", -math.inf), ("v_d", math.nan),
-                                        ("a_d", math.nan), ("omega_d", math.nan), ("alpha_d", math.inf),
-                                        ("quat_d", math.nan)])
+@pytest.mark.parametrize(
+    "name,value",
+    [
+        ("q", math.nan),
+        ("qd", math.inf),
+        ("r_d", -math.inf),
+        ("v_d", math.nan),
+        ("a_d", math.nan),
+        ("omega_d", math.nan),
+        ("alpha_d", math.inf),
+        ("quat_d", math.nan),
+    ],
+)
 def test_non_finite_input_is_an_error_naming_it(name, value):
     inst = _controller("puma560").start()
     vr = inst.vr[f"{name}[2]"]
@@ -525,7 +614,6 @@ def test_zero_quaternion_is_an_error_when_the_task_uses_it():
         inst.fmu.doStep(0.003, 0.003)
     assert any("fmi2DoStep" in m and "quat_d" in m for m in inst.errors()), inst.log
     inst.free()
-
 
 
 def test_log_categories():

@@ -6,6 +6,7 @@ normal build under valgrind without a leak or error.
 DRRAC_FUZZ_SEQUENCES (default 2000) sets the number of fuzz sequences per FMU of the paper's arms, a quarter of
 it runs on the UR5e's and the Panda's (their C is the same, sized differently); DRRAC_FUZZ_SEED sets the seed.
 """
+
 from __future__ import annotations
 
 import functools
@@ -18,9 +19,9 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
+from fmu_support import fmus
 
 from drrac_ctrl.fmu import DEFAULT_OUT, SANITIZE_FLAGS, SANITIZED_SUBDIR, build_fmus, compiler, fmi_headers_dir
-from fmu_support import fmus
 
 DRIVERS = {fmi: Path(__file__).parent / "fuzz" / f"fmi{fmi}_fuzz.c" for fmi in (2, 3)}
 SEQUENCES = int(os.environ.get("DRRAC_FUZZ_SEQUENCES", "2000"))
@@ -30,8 +31,14 @@ LIFECYCLES = 100
 GROUPS = {"paper": (("puma560", "two_link"), SEQUENCES), "new arms": (("ur5e", "panda"), max(1, SEQUENCES // 4))}
 NAMES = ["DRRAC_Puma560", "Puma560", "DRRAC_TwoLinkArm", "TwoLinkArm", "DRRAC_UR5e", "UR5e", "DRRAC_Panda", "Panda"]
 _TYPE = {"Real": "R", "Float64": "R", "Integer": "I", "Enumeration": "I", "Boolean": "B", "String": "S"}
-_CAUSALITY = {"parameter": "p", "input": "i", "output": "o", "local": "l", "calculatedParameter": "c",
-              "independent": "t"}
+_CAUSALITY = {
+    "parameter": "p",
+    "input": "i",
+    "output": "o",
+    "local": "l",
+    "calculatedParameter": "c",
+    "independent": "t",
+}
 
 
 def _number(x) -> float:
@@ -51,15 +58,18 @@ def write_spec(paths: list[Path], folder: Path) -> Path:
         ident = md.coSimulation.modelIdentifier
         platform = "linux64" if md.fmiVersion == "2.0" else "x86_64-linux"
         binary = unzipped / "binaries" / platform / f"{ident}.so"
-        lines.append(f"fmu {ident} {int(md.modelExchange is not None)} {len(md.derivatives)} "
-                     f"{md.numberOfEventIndicators} {len(md.modelVariables)} {md.guid} {binary}")
+        lines.append(
+            f"fmu {ident} {int(md.modelExchange is not None)} {len(md.derivatives)} "
+            f"{md.numberOfEventIndicators} {len(md.modelVariables)} {md.guid} {binary}"
+        )
         for v in md.modelVariables:
             lo, hi = _number(v.min), _number(v.max)
             if v.type == "Enumeration":
                 values = [int(item.value) for item in v.declaredType.items]
                 lo, hi = min(values), max(values)
-            lines.append(f"var {v.valueReference} {_TYPE[v.type]} {_CAUSALITY[v.causality]} "
-                         f"{_number(v.start)!r} {lo!r} {hi!r}")
+            lines.append(
+                f"var {v.valueReference} {_TYPE[v.type]} {_CAUSALITY[v.causality]} {_number(v.start)!r} {lo!r} {hi!r}"
+            )
     spec = folder / "fmus.spec"
     spec.write_text("\n".join(lines) + "\n")
     return spec
@@ -68,14 +78,33 @@ def write_spec(paths: list[Path], folder: Path) -> Path:
 def compile_driver(out: Path, sanitize: bool, fmi: int = 2) -> Path:
     cc = compiler()
     flags = SANITIZE_FLAGS if sanitize else ["-g"]
-    run = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Wextra", "-pedantic", "-Werror", *flags, "-I",
-                          str(fmi_headers_dir()), str(DRIVERS[fmi]), "-o", str(out), "-ldl", "-lm"],
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [
+            cc,
+            "-std=c99",
+            "-O1",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            *flags,
+            "-I",
+            str(fmi_headers_dir()),
+            str(DRIVERS[fmi]),
+            "-o",
+            str(out),
+            "-ldl",
+            "-lm",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sanitized(robots: tuple[str, ...], fmi: int) -> dict[str, dict[str, Path]]:
     return build_fmus(list(robots), DEFAULT_OUT, sanitize=True, fmi=fmi)
 
@@ -98,8 +127,11 @@ def test_fuzz_under_sanitizers(tmp_path, fmi, group):
     assert all(SANITIZED_SUBDIR in p.parts for p in paths)
     driver = compile_driver(tmp_path / f"fmi{fmi}_fuzz", sanitize=True, fmi=fmi)
     spec = write_spec(paths, tmp_path)
-    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0",
-               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    env = dict(
+        os.environ,
+        ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0",
+        UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1",
+    )
     cmd = [str(driver), str(spec), "fuzz", str(SEED), str(sequences)]
     run = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120 + 0.05 * sequences)
     print(run.stdout)
@@ -120,9 +152,23 @@ def test_lifecycles_under_valgrind(tmp_path, fmi):
         pytest.skip("valgrind is not installed (apt-get install valgrind)")
     driver = compile_driver(tmp_path / f"fmi{fmi}_fuzz", sanitize=False, fmi=fmi)
     spec = write_spec(_paths(fmus(fmi)), tmp_path)
-    run = subprocess.run([valgrind, "--leak-check=full", "--show-leak-kinds=definite,indirect",
-                          "--errors-for-leak-kinds=definite,indirect", "--error-exitcode=99", str(driver), str(spec),
-                          "lifecycle", str(SEED), str(LIFECYCLES)], capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            valgrind,
+            "--leak-check=full",
+            "--show-leak-kinds=definite,indirect",
+            "--errors-for-leak-kinds=definite,indirect",
+            "--error-exitcode=99",
+            str(driver),
+            str(spec),
+            "lifecycle",
+            str(SEED),
+            str(LIFECYCLES),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     summary = run.stderr
     print(run.stdout, *re.findall(r"^==\d+== ((?:HEAP|ERROR|All heap|.*lost:).*)$", summary, re.M), sep="\n")
     assert run.returncode == 0, summary[-6000:]

@@ -1,6 +1,7 @@
 """The plant FMUs (<robot>.fmu) through FMI 2.0: Co-Simulation against plant.simulate.rk4_step, Model
 Exchange against plant.dynamics, free fall from first principles on the command line, FMU states,
 independent instances, bad inputs."""
+
 from __future__ import annotations
 
 import ctypes
@@ -10,11 +11,11 @@ import sys
 
 import numpy as np
 import pytest
+from fmu_support import FMICallException, Instance, fmus
 
 import plant
 from plant.dynamics import StateDiverged, forward_dynamics, gravity_torque, mass_matrix
 from plant.simulate import PlantOptions, rk4_step
-from fmu_support import FMICallException, Instance, fmus
 
 ROBOTS = {"puma560": "Puma560", "two_link": "TwoLinkArm"}
 TOL = 1e-9
@@ -36,6 +37,7 @@ def _ptr(x: np.ndarray):
 
 # ---- free fall on the command line: q(t) = q0 + a t^2 / 2 + O(t^4), a = M(q0)^-1 (-g(q0)) ----
 
+
 @pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
 @pytest.mark.parametrize("name", list(ROBOTS))
 def test_zero_torque_falls_under_gravity_on_the_command_line(tmp_path, name, interface):
@@ -47,9 +49,23 @@ def test_zero_torque_falls_under_gravity_on_the_command_line(tmp_path, name, int
     start = ["friction", "false"]  # Coulomb friction would act as soon as q' != 0
     for i, v in enumerate(q0):
         start += [f"q0[{i + 1}]", repr(float(v))]
-    cmd = [sys.executable, "-m", "fmpy", "simulate", str(fmus()[ROBOTS[name]]["plant"]), "--interface-type",
-           interface, "--stop-time", "0.005", "--output-interval", "0.001", "--output-file", str(out),
-           "--start-values", *start]
+    cmd = [
+        sys.executable,
+        "-m",
+        "fmpy",
+        "simulate",
+        str(fmus()[ROBOTS[name]]["plant"]),
+        "--interface-type",
+        interface,
+        "--stop-time",
+        "0.005",
+        "--output-interval",
+        "0.001",
+        "--output-file",
+        str(out),
+        "--start-values",
+        *start,
+    ]
     if interface == "ModelExchange":
         cmd += ["--relative-tolerance", "1e-10"]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
@@ -67,12 +83,17 @@ def test_zero_torque_falls_under_gravity_on_the_command_line(tmp_path, name, int
 
 # ---- Co-Simulation against the reference integrator ----
 
+
 def _random_case(robot: plant.Robot, rng: np.random.Generator) -> dict:
     lo, hi = np.array([L.qlim for L in robot.links]).T
-    return dict(q0=rng.uniform(lo, hi), qd0=rng.normal(size=robot.n),
-                tau=robot.tau_max * rng.uniform(-1.3, 1.3, size=robot.n),  # often beyond the limits
-                H=float(rng.choice([1e-4, 1e-3, 2.5e-3, 3e-3, 1e-2])), h_int=float(rng.choice([5e-4, 1e-3, 2e-3])),
-                opts=PlantOptions(*(bool(b) for b in rng.integers(2, size=4))))
+    return dict(
+        q0=rng.uniform(lo, hi),
+        qd0=rng.normal(size=robot.n),
+        tau=robot.tau_max * rng.uniform(-1.3, 1.3, size=robot.n),  # often beyond the limits
+        H=float(rng.choice([1e-4, 1e-3, 2.5e-3, 3e-3, 1e-2])),
+        h_int=float(rng.choice([5e-4, 1e-3, 2e-3])),
+        opts=PlantOptions(*(bool(b) for b in rng.integers(2, size=4))),
+    )
 
 
 @pytest.mark.parametrize("name", list(ROBOTS))
@@ -86,8 +107,15 @@ def test_one_step_matches_rk4_step(name):
         o = c["opts"]
         if case:
             inst.fmu.reset()
-        inst.start(q0=c["q0"], qd0=c["qd0"], h_int=c["h_int"], gravity=o.gravity, friction=o.friction,
-                   armature=o.armature, saturation=o.saturation)
+        inst.start(
+            q0=c["q0"],
+            qd0=c["qd0"],
+            h_int=c["h_int"],
+            gravity=o.gravity,
+            friction=o.friction,
+            armature=o.armature,
+            saturation=o.saturation,
+        )
         assert np.array_equal(inst.get("q"), c["q0"]) and np.array_equal(inst.get("qd"), c["qd0"])
         inst.set(tau=c["tau"])
         try:
@@ -139,6 +167,7 @@ def test_no_saturation_applies_the_full_torque():
 
 
 # ---- Model Exchange ----
+
 
 def test_model_exchange_derivatives_match_forward_dynamics():
     """Every joint moving: the friction modes are the signs of qd, so der(qd) is forward_dynamics (eq. 3)."""
@@ -212,9 +241,9 @@ def test_model_exchange_modes_are_frozen_between_events():
     tau[0] = 10.0
     inst.set(tau=tau)
     z = _indicators(inst)
-    np.testing.assert_allclose(z[0:2 * n:2], hi - tau, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(z[1:2 * n:2], tau - lo, rtol=1e-12, atol=1e-12)
-    assert np.array_equal(z[2 * n::2], tau - robot.tau_max) and np.array_equal(z[2 * n + 1::2], tau + robot.tau_max)
+    np.testing.assert_allclose(z[0 : 2 * n : 2], hi - tau, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(z[1 : 2 * n : 2], tau - lo, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(z[2 * n :: 2], tau - robot.tau_max) and np.array_equal(z[2 * n + 1 :: 2], tau + robot.tau_max)
     assert np.array_equal(_derivatives(inst), np.zeros(2 * n))
     state = inst.fmu.getFMUstate()
 
@@ -246,15 +275,24 @@ def test_model_exchange_modes_are_frozen_between_events():
 
 # ---- Model Exchange with a variable-step solver (fmpy, CVode) ----
 
+
 def _simulate_me(name: str, stop: float, start: dict, signal=None, rtol: float = 1e-8):
     """fmpy.simulate_fmu through Model Exchange with CVode; (result, event times) - fmpy records a row
     before and after every event, at the same time."""
     import fmpy
 
     out = [f"{b}[{i + 1}]" for b in ("q", "qd") for i in range(plant.load_robot(name).n)] + ["saturated"]
-    res = fmpy.simulate_fmu(str(fmus()[ROBOTS[name]]["plant"]), fmi_type="ModelExchange", solver="CVode",
-                            stop_time=stop, output_interval=0.01, relative_tolerance=rtol, start_values=start,
-                            input=signal, output=out)
+    res = fmpy.simulate_fmu(
+        str(fmus()[ROBOTS[name]]["plant"]),
+        fmi_type="ModelExchange",
+        solver="CVode",
+        stop_time=stop,
+        output_interval=0.01,
+        relative_tolerance=rtol,
+        start_values=start,
+        input=signal,
+        output=out,
+    )
     t = res["time"]
     return res, t[np.flatnonzero(np.diff(t) == 0)]
 
@@ -307,8 +345,7 @@ def test_a_torque_beyond_the_coulomb_level_breaks_the_stuck_joint_loose(tau1):
     """Joint 1 at rest from the previous test; a step of tau_1 at t = 0.1 s beyond its Coulomb level
     (+24.7 / -27.2 N m) and the reaction torques of the falling links (a few N m) sets it slipping the
     torque's way at that event."""
-    res, events = _simulate_me("puma560", 0.3, _start(Q0["puma560"]), _ramp((0, 0), (0.1, 0), (0.1, tau1),
-                                                                          (0.3, tau1)))
+    res, events = _simulate_me("puma560", 0.3, _start(Q0["puma560"]), _ramp((0, 0), (0.1, 0), (0.1, tau1), (0.3, tau1)))
     t = res["time"]
     assert np.any(np.isclose(events, 0.1, rtol=0, atol=1e-12)) and len(events) <= 10
     assert np.all(res["qd[1]"][t <= 0.1] == 0.0)
@@ -322,8 +359,7 @@ def test_break_away_is_located_where_the_held_torque_reaches_the_coulomb_level(s
     robot = plant.load_robot("puma560")
     level = robot.links[0].coulomb[0 if slope > 0 else 1]
     t_star = abs(level / slope)
-    res, events = _simulate_me("puma560", 0.5, _start(Q0["puma560"], gravity=False),
-                               _ramp((0, 0), (0.5, 0.5 * slope)))
+    res, events = _simulate_me("puma560", 0.5, _start(Q0["puma560"], gravity=False), _ramp((0, 0), (0.5, 0.5 * slope)))
     assert events[0] == pytest.approx(t_star, abs=1e-9)
     t = res["time"]
     assert np.all(res["qd[1]"][t <= t_star] == 0.0)
@@ -335,8 +371,7 @@ def test_saturated_changes_only_at_events_where_tau_crosses_tau_max():
     t = 2/3, 7/6 and 11/6 s, and 'saturated' changes there, at events, and nowhere else. (rtol 1e-6: fmpy
     sets inputs in the root function only, so the right-hand side sees a slightly stale tau, which at 1e-8
     exhausts CVode's step budget on this light arm; the event times come from the root finder alone.)"""
-    res, events = _simulate_me("two_link", 2.0, _start(gravity=False), _ramp((0, 0), (1, 300), (2, -300)),
-                               rtol=1e-6)
+    res, events = _simulate_me("two_link", 2.0, _start(gravity=False), _ramp((0, 0), (1, 300), (2, -300)), rtol=1e-6)
     np.testing.assert_allclose(events, [2 / 3, 7 / 6, 11 / 6], rtol=0, atol=1e-9)
     sat, t = res["saturated"], res["time"]
     flips = np.flatnonzero(sat[1:] != sat[:-1])
@@ -371,6 +406,7 @@ def test_model_exchange_call_sequence():
 
 
 # ---- FMU states, instances ----
+
 
 def _trajectory(inst: Instance, t0: float, steps: int) -> list[np.ndarray]:
     out = []
@@ -418,8 +454,18 @@ def test_two_instances_are_independent():
 
 # ---- bad inputs ----
 
-@pytest.mark.parametrize("name,value", [("tau[2]", math.nan), ("tau[1]", math.inf), ("q0[2]", math.inf),
-                                        ("qd0[1]", math.nan), ("h_int", 0.0), ("h_int", -1e-3)])
+
+@pytest.mark.parametrize(
+    "name,value",
+    [
+        ("tau[2]", math.nan),
+        ("tau[1]", math.inf),
+        ("q0[2]", math.inf),
+        ("qd0[1]", math.nan),
+        ("h_int", 0.0),
+        ("h_int", -1e-3),
+    ],
+)
 def test_bad_value_is_an_error_naming_it(name, value):
     inst = _plant("two_link")
     inst.fmu.setupExperiment()
@@ -452,8 +498,9 @@ def test_a_diverged_state_is_an_error_saying_so():
     inst = _plant("two_link").start(q0=[0.4, 0.9], qd0=[1e154, 0.0])
     with pytest.raises(FMICallException):
         inst.fmu.doStep(0.0, 0.005)
-    assert any("the state diverged (max |qd| = 1e+154 rad/s) in the step from t = 0" in m for m in inst.errors()), \
+    assert any("the state diverged (max |qd| = 1e+154 rad/s) in the step from t = 0" in m for m in inst.errors()), (
         inst.log
+    )
     assert not any("positive definite" in m for m in inst.errors())
     inst.free()
 

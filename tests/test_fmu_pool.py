@@ -1,4 +1,5 @@
 """FMU instances reused across runs (FMUPool: fmi2Reset, fmi3Reset) give the runs of fresh instances, bit for bit."""
+
 from __future__ import annotations
 
 import dataclasses

@@ -1,6 +1,7 @@
 """FMU states belong to the instance that made them: a state of another instance or another FMU is refused
 without being read, states move between instances of one FMU serialized, a changed or truncated serialized
 state is refused, and every state an instance still owns goes with fmi2FreeInstance."""
+
 from __future__ import annotations
 
 import ctypes
@@ -9,7 +10,6 @@ import math
 import numpy as np
 import pytest
 from fmpy.fmi2 import fmi2FMUstate
-
 from fmu_support import FMICallException, Instance, fmus
 
 FMUS = [(robot, kind) for robot in ("Puma560", "TwoLinkArm") for kind in ("controller", "plant")]
@@ -27,8 +27,10 @@ def _advance(inst: Instance, t0: float, steps: int) -> np.ndarray:
     out = []
     for j in range(steps):
         t = t0 + j * H
-        inst.fmu.setReal([v.valueReference for v in inputs],
-                         [0.3 * math.sin(3.0 * t + v.valueReference) + (v.name == "quat_d[1]") for v in inputs])
+        inst.fmu.setReal(
+            [v.valueReference for v in inputs],
+            [0.3 * math.sin(3.0 * t + v.valueReference) + (v.name == "quat_d[1]") for v in inputs],
+        )
         inst.fmu.doStep(t, H)
         out.append(inst.fmu.getReal(outputs))
     return np.array(out)
@@ -67,8 +69,10 @@ def test_a_state_moves_between_instances_only_serialized(fmu):
     _freed(a, b)  # both states left unfreed
 
 
-FOREIGN = [(("Puma560", "plant"), ("Puma560", "controller"), "not made by this FMU"),  # another size
-           (("UR5e", "controller"), ("Puma560", "controller"), "GUID")]  # the same size (six joints), another robot
+FOREIGN = [
+    (("Puma560", "plant"), ("Puma560", "controller"), "not made by this FMU"),  # another size
+    (("UR5e", "controller"), ("Puma560", "controller"), "GUID"),
+]  # the same size (six joints), another robot
 
 
 @pytest.mark.parametrize("source, target, serialized_reason", FOREIGN)
@@ -94,8 +98,13 @@ def test_a_foreign_pointer_is_never_read():
     bogus = fmi2FMUstate(64)
     for call in (inst.fmu.setFMUstate, inst.fmu.freeFMUstate, inst.fmu.serializeFMUstate):
         _refused(inst, call, bogus, reason="is not one of this instance's")
-    _refused(inst, inst.fmu.deSerializeFMUstate, inst.fmu.serializeFMUstate(inst.fmu.getFMUstate()), bogus,
-             reason="neither NULL nor an FMU state of this instance")
+    _refused(
+        inst,
+        inst.fmu.deSerializeFMUstate,
+        inst.fmu.serializeFMUstate(inst.fmu.getFMUstate()),
+        bogus,
+        reason="neither NULL nor an FMU state of this instance",
+    )
     _freed(inst)
 
 
@@ -121,8 +130,9 @@ def test_a_serialized_state_with_any_byte_changed_or_truncated_is_refused(fmu):
 def test_a_state_of_the_other_interface_type_is_refused():
     me = _instance(("TwoLinkArm", "plant"), "me", model_exchange=True).start()
     cs = _instance(("TwoLinkArm", "plant"), "cs").start()
-    _refused(cs, cs.fmu.deSerializeFMUstate, me.fmu.serializeFMUstate(me.fmu.getFMUstate()),
-             reason="other interface type")
+    _refused(
+        cs, cs.fmu.deSerializeFMUstate, me.fmu.serializeFMUstate(me.fmu.getFMUstate()), reason="other interface type"
+    )
     _freed(me, cs)
 
 

@@ -7,6 +7,7 @@ cannot. Runs where joints stick and slip, checked against the hybrid model of fm
 evaluated with plant.dynamics, and against FMPy's CVODE on the same run; each for the FMI 2.0 and the FMI
 3.0 FMUs.
 """
+
 from __future__ import annotations
 
 import re
@@ -15,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_support import fmus
+from importers import read_csv, require_tool
 
 import plant
 from drrac_ctrl.fmu import build_fmus
 from plant.dynamics import bias, gravity_torque, kinetic_energy, mass_matrix, potential_energy
-from fmu_support import fmus
-from importers import read_csv, require_tool
 
 Columns = dict[str, np.ndarray]  # fmusim's CSV by column name; FMPy's structured result reads alike
 
@@ -44,22 +45,43 @@ def friction_arm(tmp_path_factory, fmi) -> tuple[plant.Robot, Path]:
     text = text.replace('"TwoLinkArm"', '"TwoLinkFriction"').replace("Tc = [0.0, 0.0]", "Tc = [3.0, -2.0]")
     (d / "arm.toml").write_text(text.replace("B = 0.0", "B = 0.2"))
     return plant.load_robot(d / "arm.toml"), build_fmus([d / "arm.toml"], d, kinds=["plant"], fmi=fmi)[
-        "TwoLinkFriction"]["plant"]
+        "TwoLinkFriction"
+    ]["plant"]
 
 
-def _fmusim(tmp_path: Path, fmu: Path, stop: float, *, tol: float | None = None, start: dict | None = None,
-            tau: dict | None = None, log: bool = False, solver: str = "cvode") -> tuple[Columns, str]:
+def _fmusim(
+    tmp_path: Path,
+    fmu: Path,
+    stop: float,
+    *,
+    tol: float | None = None,
+    start: dict | None = None,
+    tau: dict | None = None,
+    log: bool = False,
+    solver: str = "cvode",
+) -> tuple[Columns, str]:
     """fmusim --interface-type me --solver cvode (or euler); tau = {name: [(time, value), ...]} becomes its
     --input-file. Checks what its exit code does not: the results are finite and reach the stop time."""
     out = tmp_path / f"{fmu.stem}.csv"
-    cmd = [str(require_tool("fmusim/fmusim")), "--interface-type", "me", "--solver", solver, "--stop-time", repr(stop),
-           "--output-interval", repr(OUTPUT), "--output-file", str(out)]
+    cmd = [
+        str(require_tool("fmusim/fmusim")),
+        "--interface-type",
+        "me",
+        "--solver",
+        solver,
+        "--stop-time",
+        repr(stop),
+        "--output-interval",
+        repr(OUTPUT),
+        "--output-file",
+        str(out),
+    ]
     if tol:
         cmd += ["--tolerance", repr(tol)]
     for name, value in (start or {}).items():
         cmd += ["--start-value", name, str(value)]
     if tau:
-        (name, points), = tau.items()
+        ((name, points),) = tau.items()
         (tmp_path / "in.csv").write_text(f'"time","{name}"\n' + "".join(f"{t!r},{v!r}\n" for t, v in points))
         cmd += ["--input-file", str(tmp_path / "in.csv")]
     if log:
@@ -78,10 +100,18 @@ def _fmpy(fmu: Path, stop: float, *, start: dict | None = None, tau: dict | None
 
     signal = None
     if tau:
-        (name, points), = tau.items()
+        ((name, points),) = tau.items()
         signal = np.array(points, dtype=[("time", float), (name, float)])
-    return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", stop_time=stop,
-                             relative_tolerance=RTOL, output_interval=OUTPUT, start_values=start or {}, input=signal)
+    return fmpy.simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        solver="CVode",
+        stop_time=stop,
+        relative_tolerance=RTOL,
+        output_interval=OUTPUT,
+        start_values=start or {},
+        input=signal,
+    )
 
 
 def _states(res: Columns | np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -116,13 +146,13 @@ def _check_hybrid(robot: plant.Robot, res: Columns, tau=lambda t: 0.0) -> dict[s
     counts = {"break-away": 0, "rest": 0, "reversal": 0}
     for a, b in zip(np.r_[0, ev + 1], np.r_[ev, len(t) - 1]):  # rows a..b between two events
         rest = qd[a] == 0
-        released = rest & np.any(qd[a + 1:b + 1] != 0, axis=0)
+        released = rest & np.any(qd[a + 1 : b + 1] != 0, axis=0)
         stuck, torque = rest & ~released, np.broadcast_to(tau(t[a]), (robot.n,))
         held = _held(robot, q[a], qd[a], torque, stuck)
         assert np.all(~stuck | ((lo - 1e-9 <= held) & (held <= hi + 1e-9))), (t[a], held)
         for i in range(robot.n):
             if stuck[i]:
-                assert np.all(q[a:b + 1, i] == q[a, i]) and np.all(qd[a:b + 1, i] == 0), (t[a], i)
+                assert np.all(q[a : b + 1, i] == q[a, i]) and np.all(qd[a : b + 1, i] == 0), (t[a], i)
                 continue
             first = a + 1 if rest[i] else a
             s = np.sign(qd[first, i])
@@ -163,8 +193,7 @@ def _restarts_at_every_mode_change(log: str, n_events: int, euler: bool = False)
     crossing as FMI defines it, z > 0 against z <= 0, so an indicator restarting at 0 on the positive side
     would cross as soon as it moves: an event that changes nothing. (Its first step has such an event
     whatever the FMU does: it starts from indicators of 0.)"""
-    flags = re.findall(r"fmi(?:2NewDiscreteStates|3UpdateDiscreteStates)\(.*valuesOfContinuousStatesChanged=(\d)",
-                       log)
+    flags = re.findall(r"fmi(?:2NewDiscreteStates|3UpdateDiscreteStates)\(.*valuesOfContinuousStatesChanged=(\d)", log)
     assert flags == ["0"] * (1 + euler) + ["1"] * (n_events - euler)
     for after in re.split(r"fmi[23]EnterContinuousTimeMode\(\)", log)[1:]:
         z = re.search(r"fmi[23]GetEventIndicators\(eventIndicators=\{([^}]*)\}", after).group(1)
@@ -172,6 +201,7 @@ def _restarts_at_every_mode_change(log: str, n_events: int, euler: bool = False)
 
 
 # ---- (a) falling under gravity, friction on, fmusim's default settings ----
+
 
 def test_puma_falls_through_stick_and_slip(tmp_path, fmi):
     """From q = 0 the upper arm falls; the forearm, held at first, breaks away at the root of its holding
@@ -235,6 +265,7 @@ def test_frictionless_arm_falls_conserving_energy(tmp_path, fmi, name):
 
 # ---- (b) torque ramps through break-away and through the torque limit ----
 
+
 @pytest.mark.parametrize("slope", [40.0, -10.0])
 def test_puma_breaks_away_where_the_ramp_reaches_the_coulomb_level(tmp_path, fmi, slope):
     """PUMA at rest where static friction holds every gravity torque, tau_2 = slope t: at rest the held
@@ -259,8 +290,12 @@ def test_puma_breaks_away_where_the_ramp_reaches_the_coulomb_level(tmp_path, fmi
     assert np.all(np.sign(res["qd[2]"][t > t_star + 1e-9]) == np.sign(slope))
     assert _check_hybrid(robot, res, tau_of_t)["break-away"] >= 1
     _restarts_at_every_mode_change(log, len(_events(res)))
-    _compare_with_fmpy(robot, _fmusim(tmp_path, fmu, 1.0, tol=RTOL, start=start, tau=tau)[0],
-                       _fmpy(fmu, 1.0, start=start, tau=tau), trajectories=False)
+    _compare_with_fmpy(
+        robot,
+        _fmusim(tmp_path, fmu, 1.0, tol=RTOL, start=start, tau=tau)[0],
+        _fmpy(fmu, 1.0, start=start, tau=tau),
+        trajectories=False,
+    )
 
 
 def test_two_link_torque_ramp_through_the_limit_and_held_on_it(tmp_path, fmi):
@@ -277,5 +312,9 @@ def test_two_link_torque_ramp_through_the_limit_and_held_on_it(tmp_path, fmi):
     flips = np.flatnonzero(sat[1:] != sat[:-1])
     assert np.array_equal(flips, ev) and list(sat[ev + 1]) == [1, 0, 1]
     _restarts_at_every_mode_change(log, len(ev))
-    _compare_with_fmpy(robot, _fmusim(tmp_path, fmu, 2.5, tol=RTOL, start={"gravity": "false"}, tau=tau)[0],
-                       _fmpy(fmu, 2.5, start={"gravity": False}, tau=tau), trajectories=False)
+    _compare_with_fmpy(
+        robot,
+        _fmusim(tmp_path, fmu, 2.5, tol=RTOL, start={"gravity": "false"}, tau=tau)[0],
+        _fmpy(fmu, 2.5, start={"gravity": False}, tau=tau),
+        trajectories=False,
+    )

@@ -1,4 +1,5 @@
 """Sampled PD double-integrator loop against first principles (ZOH discretisation, Jury test, ZOH phase lag)."""
+
 import math
 import warnings
 
@@ -6,8 +7,15 @@ import control
 import numpy as np
 import pytest
 
-from drrac_ctrl.gains import (GainWarning, analyse, check_gains, critically_damped, sampled_loop,
-                              vrrac_equivalent_gains, zoh_double_integrator)
+from drrac_ctrl.gains import (
+    GainWarning,
+    analyse,
+    check_gains,
+    critically_damped,
+    sampled_loop,
+    vrrac_equivalent_gains,
+    zoh_double_integrator,
+)
 
 
 def characteristic_roots(kp, kd, T, delay):
@@ -146,7 +154,9 @@ def test_fast_design_warns():
         check_gains(*critically_damped(80.0), 0.005)  # wn Ts = 0.4: stable, but coarsely sampled
 
 
-@pytest.mark.parametrize("args", [(-1.0, 20.0, 0.005), (100.0, -1.0, 0.005), (100.0, 20.0, 0.0), (100.0, 20.0, 0.005, 2)])
+@pytest.mark.parametrize(
+    "args", [(-1.0, 20.0, 0.005), (100.0, -1.0, 0.005), (100.0, 20.0, 0.0), (100.0, 20.0, 0.005, 2)]
+)
 def test_invalid_arguments(args):
     with pytest.raises(ValueError):
         analyse(*args)
@@ -168,8 +178,9 @@ def test_vrrac_along_a_singular_direction_is_a_pd_with_the_equivalent_gains():
                 e, xd = rng.normal(size=2)
                 qd = np.array([xd / sigma])
                 x_fb = feedback_velocity(np.array([e]), slow_pole(kp, kd))
-                qdd = vrrac(svd, np.array([kp * e - kd * xd]), qd, reference_rate(svd, np.zeros(1), x_fb, 0.0, mu2),
-                            beta, Ts)
+                qdd = vrrac(
+                    svd, np.array([kp * e - kd * xd]), qd, reference_rate(svd, np.zeros(1), x_fb, 0.0, mu2), beta, Ts
+                )
                 assert sigma * qdd[0] == pytest.approx(kp_eq * e - kd_eq * xd, rel=1e-9, abs=1e-9)
 
 
@@ -181,8 +192,9 @@ def test_vrrac_loop_is_stable_wherever_the_pd_loop_is(kp, kd, T):
             a = analyse(*vrrac_equivalent_gains(kp, kd, T, alpha, gamma), T)
             assert a.stable == (alpha > 0 or gamma > 0), (alpha, gamma)
     # at an exact singularity: the velocity removed in one sample (a pole at 0), the position held (at 1)
-    np.testing.assert_allclose(sorted_c(analyse(*vrrac_equivalent_gains(kp, kd, T, 0.0, 0.0), T).poles), [0.0, 1.0],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        sorted_c(analyse(*vrrac_equivalent_gains(kp, kd, T, 0.0, 0.0), T).poles), [0.0, 1.0], atol=1e-12
+    )
     # in the damped band: a deadbeat velocity servo on x' = r e, poles the roots of z^2 - (1 - r T/2) z + r T/2
     r = kd / 2 - math.sqrt(max(kd * kd / 4 - kp, 0.0))
     poles = analyse(*vrrac_equivalent_gains(kp, kd, T, 0.0), T).poles

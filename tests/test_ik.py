@@ -1,4 +1,5 @@
 """Closed-form inverse kinematics: round trips through forward kinematics, branch geometry, errors."""
+
 import math
 
 import numpy as np
@@ -7,8 +8,17 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from plant import jacobian, link_frames, load_robot, tool_pose
-from plant.ik import (ARMS, ELBOWS, joint_limit_centre, numeric_ik, puma_branch, puma_ik, puma_wrist_angles,
-                      puma_wrist_centre, two_link_ik)
+from plant.ik import (
+    ARMS,
+    ELBOWS,
+    joint_limit_centre,
+    numeric_ik,
+    puma_branch,
+    puma_ik,
+    puma_wrist_angles,
+    puma_wrist_centre,
+    two_link_ik,
+)
 
 PUMA = load_robot("puma560")
 TWO = load_robot("two_link")
@@ -86,11 +96,13 @@ def test_unreachable_points_name_the_limit():
 
 def _rotation(quaternion):
     w, x, y, z = np.asarray(quaternion) / np.linalg.norm(quaternion)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 @settings(max_examples=40, deadline=None)
@@ -151,8 +163,11 @@ ANY = {"puma": PUMA, "ur5e": UR5E, "panda": PANDA}
 
 
 @settings(max_examples=30, deadline=None)
-@given(name=st.sampled_from(sorted(ANY)), q=st.lists(angles, min_size=7, max_size=7).map(np.array),
-       offset=st.lists(st.floats(-0.3, 0.3), min_size=7, max_size=7).map(np.array))
+@given(
+    name=st.sampled_from(sorted(ANY)),
+    q=st.lists(angles, min_size=7, max_size=7).map(np.array),
+    offset=st.lists(st.floats(-0.3, 0.3), min_size=7, max_size=7).map(np.array),
+)
 def test_numeric_ik_reaches_poses_and_positions_from_a_nearby_seed(name, q, offset):
     """A pose made by forward kinematics is reached again from a seed up to 0.3 rad per joint away (a regular
     one: at a singular pose the iteration converges only linearly along the degenerate direction)."""

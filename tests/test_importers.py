@@ -17,6 +17,7 @@ code, a finite CSV and its last time, each run is checked against what the numpy
 The importers' own quirks (``../shared/tools/README.md``): fmusim exits 0 on NaN results, the checker exits
 0 even on fatal errors (its log is read instead) and steps at stop time / 500 unless given ``-h``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -28,10 +29,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import read_model_description
-
 from fmu_support import fmus
-from importers import (PlantDefaults, Run, controller_outputs_at_defaults, find_tool, joint_columns, read_csv,
-                       require_tool, run_all)
+from importers import (
+    PlantDefaults,
+    Run,
+    controller_outputs_at_defaults,
+    find_tool,
+    joint_columns,
+    read_csv,
+    require_tool,
+    run_all,
+)
+
 from plant.dynamics import forward_dynamics
 from plant.simulate import rk4_step
 
@@ -231,8 +240,9 @@ def _check_first_rows(plant: PlantDefaults, t, q, qd, h: float, euler: bool) -> 
     for k in range(1, len(t)):
         while steps < round(t[k] / h):
             if euler:
-                a = forward_dynamics(plant.robot, x, v, zero, gravity=opts.gravity, friction=opts.friction,
-                                     armature=opts.armature)
+                a = forward_dynamics(
+                    plant.robot, x, v, zero, gravity=opts.gravity, friction=opts.friction, armature=opts.armature
+                )
                 x, v = x + h * v, v + h * a
             else:
                 x, v, _ = rk4_step(plant.robot, x, v, zero, h, plant.h_int, opts)

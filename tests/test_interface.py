@@ -1,6 +1,7 @@
 """The interface tables (drrac_ctrl.interface) against what is made from them: each FMU and its numpy
 reference component expose the same variables, the parameter declarations are enforced alike by the
 Python dataclasses and by the FMUs, and the README holds the generated interface section."""
+
 from __future__ import annotations
 
 import math
@@ -9,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
+from fmu_support import Instance, fmus
 
 import plant
 from drrac_ctrl.components import FMUComponent, ReferenceController, ReferencePlant
 from drrac_ctrl.controller import ControllerParams
 from drrac_ctrl.fmu import readme
 from drrac_ctrl.master import Master
-from fmu_support import Instance, fmus
 from plant.parameters import declared
 from plant.simulate import PlantOptions
 
@@ -24,8 +25,10 @@ REFERENCE = {"controller": ReferenceController, "plant": ReferencePlant}
 
 
 def _described(component) -> list[tuple]:
-    return [(v.name, v.vr, v.type, v.causality, v.variability, v.unit, v.start, v.items, v.description)
-            for v in component.variables.values()]
+    return [
+        (v.name, v.vr, v.type, v.causality, v.variability, v.unit, v.start, v.items, v.description)
+        for v in component.variables.values()
+    ]
 
 
 @pytest.mark.parametrize("robot_name", ["puma560", "two_link"])

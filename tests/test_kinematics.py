@@ -1,4 +1,5 @@
 """Forward kinematics against closed forms; J and J'q' (paper eqs. 1-2) against finite differences."""
+
 import dataclasses
 
 import numpy as np
@@ -49,9 +50,11 @@ def test_panda_reference_pose():
 def test_panda_maximum_extension_at_published_elbow_angle():
     """Franka's FCI documentation: the arm reaches its maximum extension at q4 = -0.467002423653011 rad. The
     distance from the shoulder (joint 2's point) to the wrist (joint 6's) is largest there."""
+
     def extension(q4):
         T = link_frames(PANDA, np.array([0.3, -0.4, 0.5, q4, 0.2, 1.0, 0.1]))
         return np.linalg.norm(T[6, :3, 3] - T[2, :3, 3])
+
     q4 = -0.467002423653011
     assert extension(q4) > max(extension(q4 - 1e-4), extension(q4 + 1e-4))
     assert abs(extension(q4 + 1e-6) - extension(q4 - 1e-6)) < 1e-15  # stationary at q4 to ~1e-9 rad

@@ -1,13 +1,30 @@
 """RAC, DARAC, DRRAC, VRRAC and the damping/a* helpers against independent formulations of the paper's equations."""
+
 import math
 
 import numpy as np
 import pytest
 
 from drrac_ctrl.laws import (
-    SCHEMES, VelocityReference, damping, darac, drrac, feedback_velocity, lm_damping, null_space_projection,
-    posture_acceleration, rac, rate_damping_factors, reference_acceleration, reference_rate, slow_pole, solve,
-    speed_factor, step_damping, task_svd, vrrac,
+    SCHEMES,
+    VelocityReference,
+    damping,
+    darac,
+    drrac,
+    feedback_velocity,
+    lm_damping,
+    null_space_projection,
+    posture_acceleration,
+    rac,
+    rate_damping_factors,
+    reference_acceleration,
+    reference_rate,
+    slow_pole,
+    solve,
+    speed_factor,
+    step_damping,
+    task_svd,
+    vrrac,
 )
 from plant import jacobian, jdot_qd, load_robot, tool_pose
 
@@ -26,7 +43,8 @@ def random_case(rng, m, n, sigmas=None):
 
 @pytest.mark.parametrize("m,n", SHAPES)
 def test_drrac_is_the_minimiser_of_eq20_with_eq23(m, n):
-    # min ||J x - a||^2 + (rho/dt)^2 ||q' + dt x||^2 as one stacked least-squares problem [J; rho I] x ~ [a; -rho q'/dt].
+    # min ||J x - a||^2 + (rho/dt)^2 ||q' + dt x||^2 as one stacked least-squares problem
+    # [J; rho I] x ~ [a; -rho q'/dt].
     rng = np.random.default_rng(10 * m + n)
     for rho, dt in [(0.02, 0.005), (0.3, 0.003), (1e-3, 0.01)]:
         J, a, qd = random_case(rng, m, n, sigmas=np.r_[rng.uniform(0.5, 2.0, m - 1), 0.01])
@@ -225,8 +243,9 @@ def test_angular_speed_constraint_on_the_orientation_rows():
     assert np.linalg.norm(a[3:]) / 10.0 == pytest.approx(0.2)  # at rest a* = kd (kp/kd) Vo eps_e
     np.testing.assert_allclose(a[3:] / np.linalg.norm(a[3:]), eps[3:] / 0.5)
     assert a[0] == pytest.approx(64.0 * 0.01)
-    both = reference_acceleration(J, np.zeros(6), np.zeros(6), eps, kp, kd, v_max=0.01, omega_max=0.2,
-                                  position=position)
+    both = reference_acceleration(
+        J, np.zeros(6), np.zeros(6), eps, kp, kd, v_max=0.01, omega_max=0.2, position=position
+    )
     assert both[0] == pytest.approx(0.01 * 16.0) and np.allclose(both[3:], a[3:])
     slow = reference_acceleration(J, np.zeros(6), np.zeros(6), eps, kp, kd, omega_max=2.0, position=position)
     np.testing.assert_allclose(slow, kp * eps)  # 1.25 rad/s < omega_max: Vo = 1
@@ -299,25 +318,33 @@ def test_vrrac_is_the_minimiser_of_its_objective(m, n):
     q'_ref = (J^T J + rho^2 I + K)^-1 J^T x_ff + (J^T J + mu^2 I + K)^-1 J^T x_fb solved directly; the step damping
     is K = kappa v_m v_m^T. The inverse is taken as J^T (J J^T + d^2 I + U K' U^T)^-1, which also holds for d = 0."""
     rng = np.random.default_rng(20 * m + n)
-    for beta, rho, mu2, kappa, dt in [(0.2, 0.012, 0.004, 0.0, 0.005), (0.05, 0.02, 1e-6, 0.003, 0.003),
-                                      (0.5, 0.0, 0.3, 0.1, 0.01)]:
+    for beta, rho, mu2, kappa, dt in [
+        (0.2, 0.012, 0.004, 0.0, 0.005),
+        (0.05, 0.02, 1e-6, 0.003, 0.003),
+        (0.5, 0.0, 0.3, 0.1, 0.01),
+    ]:
         J, a, qd = random_case(rng, m, n, sigmas=np.r_[rng.uniform(0.5, 2.0, m - 1), 0.01])
         svd = task_svd(J)
         x_ff, x_fb = rng.normal(size=m), rng.normal(size=m)
         um = svd.U[:, m - 1]
         Kt = kappa * np.outer(um, um)  # J v_m = sigma_m u_m: K on the joint side is U K' U^T on the task side
 
-        def damped(d2: float, x: np.ndarray) -> np.ndarray:
+        def damped(d2: float, x: np.ndarray, J: np.ndarray = J, Kt: np.ndarray = Kt) -> np.ndarray:
             return J.T @ np.linalg.solve(J @ J.T + d2 * np.eye(m) + Kt, x)
 
         qd_ref = damped(rho**2, x_ff) + damped(mu2, x_fb)
-        np.testing.assert_allclose(reference_rate(svd, x_ff, x_fb, rho, mu2, np.r_[np.zeros(m - 1), kappa]), qd_ref,
-                                   rtol=1e-9, atol=1e-9 * np.abs(qd_ref).max())
+        np.testing.assert_allclose(
+            reference_rate(svd, x_ff, x_fb, rho, mu2, np.r_[np.zeros(m - 1), kappa]),
+            qd_ref,
+            rtol=1e-9,
+            atol=1e-9 * np.abs(qd_ref).max(),
+        )
         A = np.vstack([J, beta * np.eye(n)])
         b = np.concatenate([a, -(beta / dt) * (qd - qd_ref)])
         x_ref = np.linalg.lstsq(A, b, rcond=None)[0]
-        np.testing.assert_allclose(vrrac(svd, a, qd, qd_ref, beta, dt), x_ref, rtol=1e-8,
-                                   atol=1e-8 * np.abs(x_ref).max())
+        np.testing.assert_allclose(
+            vrrac(svd, a, qd, qd_ref, beta, dt), x_ref, rtol=1e-8, atol=1e-8 * np.abs(x_ref).max()
+        )
 
 
 def test_vrrac_with_a_zero_reference_is_drrac():
@@ -326,8 +353,9 @@ def test_vrrac_with_a_zero_reference_is_drrac():
     for m, n in SHAPES:
         J, a, qd = random_case(rng, m, n)
         svd = task_svd(J)
-        np.testing.assert_allclose(vrrac(svd, a, qd, np.zeros(n), 0.1, 0.004), drrac(svd, a, qd, 0.1, 0.004),
-                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            vrrac(svd, a, qd, np.zeros(n), 0.1, 0.004), drrac(svd, a, qd, 0.1, 0.004), rtol=1e-12, atol=1e-12
+        )
 
 
 @pytest.mark.parametrize("case", ["two_link", "random_6x6", "random_3x6"])
@@ -347,7 +375,7 @@ def test_vrrac_removes_the_degenerate_velocity_at_an_exact_singularity(case):
     for rho, mu2 in ((0.0, 0.0), (0.0121, 1e-8), (0.02, 0.01)):
         qd_ref = reference_rate(svd, rng.normal(size=m), rng.normal(size=m), rho, mu2)
         qd_next = qd + dt * vrrac(svd, a, qd, qd_ref, 0.2, dt)
-        np.testing.assert_allclose(svd.Vt[m - 1:] @ qd_next, 0.0, atol=1e-12)
+        np.testing.assert_allclose(svd.Vt[m - 1 :] @ qd_next, 0.0, atol=1e-12)
 
 
 def test_slow_pole_is_the_slower_root_of_the_pd_loop():

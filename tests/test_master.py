@@ -3,6 +3,7 @@
 Small Python components whose closed loop has a closed-form recursion are the independent expectation
 for the ordering semantics; the FMU tests check the low-level FMPy path and its error reports.
 """
+
 from __future__ import annotations
 
 import re
@@ -10,8 +11,8 @@ import re
 import numpy as np
 import pytest
 
-from drrac_ctrl.components import BOOLEAN, ENUMERATION, ComponentError, FMUError, PythonComponent
 from drrac_ctrl import results
+from drrac_ctrl.components import BOOLEAN, ENUMERATION, ComponentError, FMUError, PythonComponent
 from drrac_ctrl.master import Master, PartialRun, SimulationInterrupted, SimulationStopped
 from drrac_ctrl.results import ResultTooLarge, columns, csv_units, read_csv, write_csv
 
@@ -127,7 +128,15 @@ def test_arrays_connect_as_a_whole_and_record_with_types():
     m.set("plant", x0=[1.0, 2.0, -3.0])
     m.record("plant.x", "plant.positive", "gain.mode", "gain.k")
     res = m.run(2 * H, H)
-    assert res.dtype.names == ("time", "plant.x[1]", "plant.x[2]", "plant.x[3]", "plant.positive", "gain.mode", "gain.k")
+    assert res.dtype.names == (
+        "time",
+        "plant.x[1]",
+        "plant.x[2]",
+        "plant.x[3]",
+        "plant.positive",
+        "gain.mode",
+        "gain.k",
+    )
     assert res.dtype["plant.positive"] == np.bool_ and res.dtype["gain.mode"] == np.int32
     np.testing.assert_allclose(columns(res, "plant.x")[1], np.array([1.0, 2.0, -3.0]) * (1 - 2 * H))
     assert list(res["gain.k"]) == [-2.0] * 3
@@ -146,8 +155,14 @@ def test_enumeration_by_name_and_number():
     "action, message",
     [
         (lambda m: m.connect("plant.xx", "gain.x"), "no variable 'xx'; close matches: x"),
-        (lambda m: m.connect("plant.x", "gain.y"), "gain.y[1] has causality 'output': only an input can be connected to"),
-        (lambda m: m.connect("gain.x", "plant.u"), "gain.x[1] has causality 'input': only an output can drive a connection"),
+        (
+            lambda m: m.connect("plant.x", "gain.y"),
+            "gain.y[1] has causality 'output': only an input can be connected to",
+        ),
+        (
+            lambda m: m.connect("gain.x", "plant.u"),
+            "gain.x[1] has causality 'input': only an output can drive a connection",
+        ),
         (lambda m: m.connect("plant.x", "gain.x"), "already connected to plant.x[1]"),
         (lambda m: m.connect("plant.positive", "gain.k"), "gain.k has causality 'parameter'"),
         (lambda m: m.connect("plant", "gain.x"), "must be written instance.variable"),
@@ -240,8 +255,10 @@ def test_results_beyond_the_available_memory_are_refused_before_the_run(monkeypa
     assert m.result_bytes(N * H, H) == table
     # The run holds its table twice at its end (the float table and the structured array).
     monkeypatch.setattr(results, "available_memory", lambda: 2 * table - 1)
-    message = (f"the results of {N + 1} rows x 4 columns need {2 * table} B of memory, {2 * table - 1} B is "
-               f"available: run to {N * H * (2 * table - 1) / (2 * table):.3g} s or less")
+    message = (
+        f"the results of {N + 1} rows x 4 columns need {2 * table} B of memory, {2 * table - 1} B is "
+        f"available: run to {N * H * (2 * table - 1) / (2 * table):.3g} s or less"
+    )
     with pytest.raises(ResultTooLarge, match=re.escape(message)):
         m.run(N * H, H)
     assert m.component("gain").steps == []  # refused before anything ran
@@ -352,8 +369,11 @@ def test_fmu_error_during_the_run_reports_the_time(two_link_fmus, fmi):
     with pytest.raises(FMUError) as info:
         m.run(0.1, 0.005)
     e = info.value
-    assert (e.instance, e.call, e.time) == ("plant", "fmi2SetReal" if fmi == 2 else "fmi3SetFloat64",
-                                            pytest.approx(0.015))
+    assert (e.instance, e.call, e.time) == (
+        "plant",
+        "fmi2SetReal" if fmi == 2 else "fmi3SetFloat64",
+        pytest.approx(0.015),
+    )
     assert "at t = 0.015 s" in str(e) and any("tau[1] = nan" in line for line in e.log)
     assert not any("nan" in line for line in m.component("other").log)
     m.close()
@@ -361,10 +381,9 @@ def test_fmu_error_during_the_run_reports_the_time(two_link_fmus, fmi):
 
 def test_fmu_and_reference_components_interchange(two_link_fmus):
     """The same loop with the FMU plant and with the numpy plant, open loop under a constant torque."""
+    from drrac_ctrl.components import ReferencePlant
     from plant.robot import load_robot
     from plant.simulate import PlantOptions, rk4_step
-
-    from drrac_ctrl.components import ReferencePlant
 
     robot = load_robot("two_link")
     q0, tau = np.array([0.3, 1.2]), np.array([5.0, -2.0])
@@ -390,20 +409,22 @@ def test_fmu_and_reference_components_interchange(two_link_fmus):
 @pytest.mark.parametrize("robot_name", ["two_link", "puma560"])
 def test_reference_components_carry_the_units_of_the_fmus(robot_name):
     """Every variable the numpy components share with the FMUs by name has the FMU's unit."""
+    from drrac_ctrl.components import FMUComponent, IdealPlant, ReferenceController, ReferencePlant, SetpointSource
     from drrac_ctrl.fmu import ensure_fmus
-    from plant.robot import load_robot
-
-    from drrac_ctrl.components import (FMUComponent, IdealPlant, ReferenceController, ReferencePlant,
-                                       SetpointSource)
     from drrac_ctrl.schedule import Schedule
+    from plant.robot import load_robot
 
     robot = load_robot(robot_name)
     paths = ensure_fmus(robot)
     ctrl, plant = FMUComponent("c", paths["controller"]), FMUComponent("p", paths["plant"])
     k = 2 if robot_name == "two_link" else 3
     setpoint = SetpointSource("s", Schedule(kind="step", target=np.zeros(k), start=np.zeros(k)), robot)
-    pairs = [(ReferenceController("c", robot), ctrl), (ReferencePlant("p", robot), plant),
-             (IdealPlant("p", robot), plant), (setpoint, ctrl)]
+    pairs = [
+        (ReferenceController("c", robot), ctrl),
+        (ReferencePlant("p", robot), plant),
+        (IdealPlant("p", robot), plant),
+        (setpoint, ctrl),
+    ]
     for ref, fmu in pairs:
         shared = set(ref.variables) & set(fmu.variables)
         assert len(shared) >= 6

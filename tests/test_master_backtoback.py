@@ -5,6 +5,7 @@ independently of the C core; a whole experiment run with both FMUs must match a 
 components. DARAC's fluctuation at a singularity amplifies rounding differences, so its comparison
 also checks how far they grow.
 """
+
 from __future__ import annotations
 
 import numpy as np

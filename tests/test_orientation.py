@@ -1,4 +1,5 @@
 """Orientation error forms (paper Section 2.1, Theorem of Section 4) against hand-computed rotations."""
+
 import math
 
 import numpy as np
@@ -9,7 +10,12 @@ from scipy.linalg import expm
 
 from drrac_ctrl.orientation import ORIENTATION_FORMS, orientation_error, quat_to_rot, rot_to_quat, rotation_angle
 
-F = {"theta": lambda t: t, "tan_half": lambda t: math.tan(t / 2), "sin": math.sin, "sin_half": lambda t: math.sin(t / 2)}
+F = {
+    "theta": lambda t: t,
+    "tan_half": lambda t: math.tan(t / 2),
+    "sin": math.sin,
+    "sin_half": lambda t: math.sin(t / 2),
+}
 
 
 def Rx(a):
@@ -119,8 +125,10 @@ def test_random_rotations(qa, qb):
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     R_e = R_d @ R.T
     # angle from the trace and the skew part, axis and angle checked through the matrix exponential.
-    theta = math.atan2(np.linalg.norm([R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]]) / 2,
-                       (np.trace(R_e) - 1) / 2)
+    theta = math.atan2(
+        np.linalg.norm([R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]]) / 2,
+        (np.trace(R_e) - 1) / 2,
+    )
     e_theta = orientation_error(R, R_d, "theta")
     np.testing.assert_allclose(expm(skew(e_theta)), R_e, atol=1e-9)
     assert np.linalg.norm(e_theta) == pytest.approx(theta, abs=1e-7)

@@ -7,6 +7,7 @@ inertias at their centres of mass moved into the joint frames, the tool point as
 forward kinematics, the geometric Jacobian, J'q', M(q), the gravity torque and inverse dynamics are compared
 at random configurations.
 """
+
 import numpy as np
 import pytest
 
@@ -60,8 +61,10 @@ def case(request):
     robot = load_robot(request.param)
     model, frame = pinocchio_model(robot)
     rng = np.random.default_rng(20261216)
-    states = [(rng.uniform(-np.pi, np.pi, robot.n), rng.uniform(-2, 2, robot.n), rng.uniform(-5, 5, robot.n))
-              for _ in range(CONFIGURATIONS)]
+    states = [
+        (rng.uniform(-np.pi, np.pi, robot.n), rng.uniform(-2, 2, robot.n), rng.uniform(-5, 5, robot.n))
+        for _ in range(CONFIGURATIONS)
+    ]
     return robot, model, model.createData(), frame, states
 
 

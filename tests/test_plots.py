@@ -1,18 +1,25 @@
 """The figures name what they show for any arm: the controlled point, sigma_min; PUMA geometry only for a PUMA."""
+
 import matplotlib.pyplot as plt
 import pytest
 
 from drrac_ctrl.plots import _rows, _top_view
 from drrac_ctrl.scenario import load_scenario, parse_scenario, run_scenario
 
-UR5E_REACH = {"name": "t", "robot": "ur5e", "stop_time": 0.03, "plot": "position", "controller": {"task": "pose"},
-              "start": {"position": [-0.45, -0.2, 0.35], "orientation": [0, 1, 0, 0],
-                        "seed_deg": [0, -60, 90, -120, -90, 0]},
-              "setpoint": {"target": [-0.95, -0.35, 0.45]}}
+UR5E_REACH = {
+    "name": "t",
+    "robot": "ur5e",
+    "stop_time": 0.03,
+    "plot": "position",
+    "controller": {"task": "pose"},
+    "start": {"position": [-0.45, -0.2, 0.35], "orientation": [0, 1, 0, 0], "seed_deg": [0, -60, 90, -120, -90, 0]},
+    "setpoint": {"target": [-0.95, -0.35, 0.45]},
+}
 
 
-@pytest.mark.parametrize("scenario, circle", [(load_scenario("puma-exp2"), True),
-                                              (parse_scenario(UR5E_REACH, "t.toml"), False)])
+@pytest.mark.parametrize(
+    "scenario, circle", [(load_scenario("puma-exp2"), True), (parse_scenario(UR5E_REACH, "t.toml"), False)]
+)
 def test_top_view_draws_the_d3_circle_only_for_a_puma_type_arm(scenario, circle):
     runs = [run_scenario(scenario, "DRRAC", controller="reference", plant="reference", stop_time=0.03)]
     fig, ax = plt.subplots()

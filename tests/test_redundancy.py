@@ -7,6 +7,7 @@ null space (J N = 0), the posture task is a PD on the joints (kp_posture, kd_pos
 rad/s, critically damped by default) acting only along the self-motion, and DRRAC removes a null-space
 velocity that RAC and DARAC leave alone.
 """
+
 from __future__ import annotations
 
 import warnings
@@ -26,8 +27,9 @@ TS = 0.003
 START = np.radians([60.0, 40.0, -30.0, -90.0, 20.0, 100.0, 0.0])  # off the centre along its self-motion too
 
 
-def closed_loop(params: ControllerParams, q0: np.ndarray, target: np.ndarray, duration: float,
-                qd0: np.ndarray | None = None) -> dict[str, np.ndarray]:
+def closed_loop(
+    params: ControllerParams, q0: np.ndarray, target: np.ndarray, duration: float, qd0: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """The ideal sampled loop towards the pose ``target`` (4 x 4); histories at the sample instants."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -38,9 +40,15 @@ def closed_loop(params: ControllerParams, q0: np.ndarray, target: np.ndarray, du
     for _ in range(int(round(duration / TS)) + 1):
         s = ctrl.sample(q, qd, target[:3, 3], quat_d=quat)
         null = self_motion(q)
-        for key, value in (("q", q), ("qd", qd), ("pos_err", s.pos_err), ("ori_err", s.ori_err),
-                           ("null_speed", abs(null @ qd)), ("sigma_min", s.sigma_min),
-                           ("elbow", plant.link_frames(PANDA, q)[4, :3, 3])):
+        for key, value in (
+            ("q", q),
+            ("qd", qd),
+            ("pos_err", s.pos_err),
+            ("ori_err", s.ori_err),
+            ("null_speed", abs(null @ qd)),
+            ("sigma_min", s.sigma_min),
+            ("elbow", plant.link_frames(PANDA, q)[4, :3, 3]),
+        ):
             out[key].append(value)
         q, qd = q + TS * qd + 0.5 * TS**2 * s.qdd_cmd, qd + TS * s.qdd_cmd
     return {key: np.array(value) for key, value in out.items()}
@@ -94,8 +102,9 @@ def test_no_self_motion_builds_up_at_the_workspace_boundary_with_drrac():
     loses rank. DARAC keeps every joint moving there, with the posture task too (it steers the null space, not
     the degenerate direction); DRRAC, with or without it, comes to rest: its joint speeds over the last second
     stay below 0.05 rad/s."""
-    import tomllib
     from importlib import resources
+
+    import tomllib
 
     data = tomllib.loads(resources.files("drrac_ctrl").joinpath("scenarios", "panda-reach.toml").read_text())
     data["plant"], data["stop_time"] = {"model": "ideal"}, 6.0
@@ -114,9 +123,15 @@ def test_the_controller_fmu_runs_the_posture_task_as_the_reference_does():
     """The posture parameters reach the FMU's C law: a run of the FMU controller in the ideal loop equals the
     reference controller's, and the posture moves the arm (without it, it stays still)."""
     target = plant.tool_pose(PANDA, START)
-    data = {"name": "posture", "robot": "panda", "stop_time": 0.3, "plant": {"model": "ideal"},
-            "controller": {"task": "pose", "posture": True}, "start": {"q_deg": list(np.degrees(START))},
-            "setpoint": {"target": list(target[:3, 3]), "orientation": list(rot_to_quat(target[:3, :3]))}}
+    data = {
+        "name": "posture",
+        "robot": "panda",
+        "stop_time": 0.3,
+        "plant": {"model": "ideal"},
+        "controller": {"task": "pose", "posture": True},
+        "start": {"q_deg": list(np.degrees(START))},
+        "setpoint": {"target": list(target[:3, 3]), "orientation": list(rot_to_quat(target[:3, :3]))},
+    }
     sc = parse_scenario(data, "posture.toml")
     fmu = run_scenario(sc, "DRRAC", controller="fmu")
     ref = run_scenario(sc, "DRRAC", controller="reference")

@@ -1,4 +1,5 @@
 """Robot descriptions: the built-in data against its published sources, and the loader's error messages."""
+
 import copy
 import math
 
@@ -32,7 +33,11 @@ def test_puma_matches_robotics_toolbox_model():
     assert [l.Jm for l in r.links] == [200e-6] * 3 + [33e-6] * 3
     assert [l.B for l in r.links] == [1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6]
     assert [l.Tc for l in r.links] == [
-        (0.395, -0.435), (0.126, -0.071), (0.132, -0.105), (11.2e-3, -16.9e-3), (9.26e-3, -14.5e-3),
+        (0.395, -0.435),
+        (0.126, -0.071),
+        (0.132, -0.105),
+        (11.2e-3, -16.9e-3),
+        (9.26e-3, -14.5e-3),
         (3.96e-3, -10.5e-3),
     ]
     np.testing.assert_array_equal(r.links[1].r, [-0.3638, 0.006, 0.2275])
@@ -56,16 +61,32 @@ def test_ur5e_matches_universal_robots_tables():
     dh = [(l.a, math.degrees(l.alpha), l.d) for l in r.links]
     assert dh == [(0, 90, 0.1625), (-0.425, 0, 0), (-0.3922, 0, 0), (0, 90, 0.1333), (0, -90, 0.0997), (0, 0, 0.0996)]
     assert [l.m for l in r.links] == [3.761, 8.058, 2.846, 1.37, 1.3, 0.365]
-    com = [(0, -0.02561, 0.00193), (0.2125, 0, 0.11336), (0.15, 0, 0.0265), (0, -0.0018, 0.01634),
-           (0, 0.0018, 0.01634), (0, 0, -0.001159)]
+    com = [
+        (0, -0.02561, 0.00193),
+        (0.2125, 0, 0.11336),
+        (0.15, 0, 0.0265),
+        (0, -0.0018, 0.01634),
+        (0, 0.0018, 0.01634),
+        (0, 0, -0.001159),
+    ]
     np.testing.assert_array_equal([l.r for l in r.links], com)
     # shoulder (ixx, ixy, ixz, iyy, iyz, izz) and forearm of physical_parameters.yaml
-    np.testing.assert_array_equal(r.links[0].I, [[0.00700210, 0.00000073, -0.00001053],
-                                                 [0.00000073, 0.00648091, 0.00049994],
-                                                 [-0.00001053, 0.00049994, 0.00657286]])
-    np.testing.assert_array_equal(r.links[2].I, [[0.00399632, -0.00001365, 0.00137272],
-                                                 [-0.00001365, 0.07879254, -0.00000660],
-                                                 [0.00137272, -0.00000660, 0.07848510]])
+    np.testing.assert_array_equal(
+        r.links[0].I,
+        [
+            [0.00700210, 0.00000073, -0.00001053],
+            [0.00000073, 0.00648091, 0.00049994],
+            [-0.00001053, 0.00049994, 0.00657286],
+        ],
+    )
+    np.testing.assert_array_equal(
+        r.links[2].I,
+        [
+            [0.00399632, -0.00001365, 0.00137272],
+            [-0.00001365, 0.07879254, -0.00000660],
+            [0.00137272, -0.00000660, 0.07848510],
+        ],
+    )
     np.testing.assert_array_equal(r.tau_max, [150, 150, 150, 28, 28, 28])
     np.testing.assert_allclose([l.qlim for l in r.links], [(-2 * math.pi, 2 * math.pi)] * 6, rtol=1e-15)
     assert all(l.Jm == 0 and l.G == 1 and l.B == 0 and l.Tc == (0, 0) for l in r.links)  # none published
@@ -77,8 +98,15 @@ def test_panda_matches_franka_and_gaz_tables():
     r = load_robot("panda")
     assert r.convention == "modified" and r.n == 7
     dh = [(l.a, math.degrees(l.alpha), l.d) for l in r.links]
-    assert dh == [(0, 0, 0.333), (0, -90, 0), (0, 90, 0.316), (0.0825, 90, 0), (-0.0825, -90, 0.384), (0, 90, 0),
-                  (0.088, 90, 0)]
+    assert dh == [
+        (0, 0, 0.333),
+        (0, -90, 0),
+        (0, 90, 0.316),
+        (0.0825, 90, 0),
+        (-0.0825, -90, 0.384),
+        (0, 90, 0),
+        (0.088, 90, 0),
+    ]
     np.testing.assert_array_equal(r.tool, [0, 0, 0.107])  # the flange row
     assert [l.m for l in r.links] == [4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522]
     np.testing.assert_array_equal(r.links[3].r, [-5.317e-02, 1.04419e-01, 2.7454e-02])
@@ -98,8 +126,10 @@ def test_panda_coulomb_levels_are_the_limits_of_the_identified_sigmoid():
     file's Tc[0] for q' -> +inf and Tc[1] for q' -> -inf (their get_FrictionTorque.m numbers, joints 1 and 4)."""
     r = load_robot("panda")
     for j, (phi1, phi3, phi2) in ((0, (0.54615, 0.039533, 5.1181)), (3, (1.2794, 0.036194, 5.5903))):
-        def sigmoid(v):
+
+        def sigmoid(v, phi1=phi1, phi2=phi2, phi3=phi3):
             return phi1 / (1 + math.exp(-phi2 * (v + phi3))) - phi1 / (1 + math.exp(-phi2 * phi3))
+
         assert r.links[j].Tc == pytest.approx((sigmoid(50.0), sigmoid(-50.0)), abs=1e-6)
 
 
@@ -153,8 +183,12 @@ def _set(data, path, value):
         (("links", 0, "r"), [0.0, 0.0], "'r'"),
         (("links", 0, "r"), [0.0, "x", 0.0], "'r'"),
         (("links", 0, "I"), [-1.0, 1.0, 1.0, 0.0, 0.0, 0.0], "link 1: field 'I': the inertia tensor is not positive"),
-        (("links", 1, "I"), [0.3, 0.1, 0.1, 0.0, 0.0, 0.0], r"link 2: field 'I': principal moments 0\.1, 0\.1, 0\.3 "
-                                                             r"kg m\^2 break the triangle inequality \(0\.3 > 0\.1 \+ 0\.1\)"),
+        (
+            ("links", 1, "I"),
+            [0.3, 0.1, 0.1, 0.0, 0.0, 0.0],
+            r"link 2: field 'I': principal moments 0\.1, 0\.1, 0\.3 "
+            r"kg m\^2 break the triangle inequality \(0\.3 > 0\.1 \+ 0\.1\)",
+        ),
         (("links", 0, "I_physical"), "no", "link 1: field 'I_physical' must be true or false"),
         (("links", 0, "alpha_deg"), float("nan"), "'alpha_deg'"),
         (("links", 1, "tau_max"), 0.0, "tau_max"),

@@ -1,6 +1,7 @@
 """Robust independent joint control (drrac_ctrl.joint, fmu_src/core/joint.c), its sampled stability range
 (drrac_ctrl.gains) and the payload the controller does not know (plant.payload): first-principles checks,
 simulation against the analysis, FMU against the numpy reference, and the laboratory scenarios."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -9,6 +10,7 @@ import warnings
 
 import numpy as np
 import pytest
+from fmu_support import FMICallException, Instance, fmus
 
 import plant
 from drrac_ctrl.controller import MAX_STEP_SAMPLES, ControllerParams, SampledController
@@ -16,7 +18,6 @@ from drrac_ctrl.gains import GainWarning, _radius, robust_joint_loop, robust_rat
 from drrac_ctrl.joint import JointMemory, default_joint_inertia, robust_torque, workspace_mass_matrices
 from drrac_ctrl.results import columns
 from drrac_ctrl.scenario import build_master, load_scenario, run_scenario
-from fmu_support import FMICallException, Instance, fmus
 from plant.dynamics import gravity_torque
 from plant.kinematics import jacobian
 from plant.payload import with_payload
@@ -28,6 +29,7 @@ ROBUST = dict(joint_control="robust_independent")
 
 
 # ---- the stability range ----
+
 
 @pytest.mark.parametrize("c", [1.0, 0.5, 0.25])
 def test_rate_damping_range_is_the_jury_bound(c):
@@ -53,15 +55,30 @@ def test_the_composed_loop_is_python_controls():
     import control
 
     for r, kp, kv in ((0.4, 64.0, 16.0), (1.7, 100.0, 20.0), (1.2, 0.0, 1 / TS)):
-        assert max(abs(control.poles(robust_joint_loop(r, kp, kv, TS)))) == pytest.approx(_radius(r, kp, kv, TS),
-                                                                                          rel=1e-12)
+        assert max(abs(control.poles(robust_joint_loop(r, kp, kv, TS)))) == pytest.approx(
+            _radius(r, kp, kv, TS), rel=1e-12
+        )
 
 
 def _one_link(inertia: float) -> plant.Robot:
     """A single revolute joint without gravity or friction, of inertia `inertia` about its axis."""
-    return parse_robot({"name": "OneLink", "gravity": [0.0, 0.0, 0.0], "tasks": {"position": [0]},
-                        "links": [{"a": 0.0, "alpha_deg": 0.0, "d": 0.0, "m": 0.0, "r": [0.0, 0.0, 0.0],
-                                   "I": [0.5 * inertia, 0.5 * inertia, inertia, 0.0, 0.0, 0.0]}]})
+    return parse_robot(
+        {
+            "name": "OneLink",
+            "gravity": [0.0, 0.0, 0.0],
+            "tasks": {"position": [0]},
+            "links": [
+                {
+                    "a": 0.0,
+                    "alpha_deg": 0.0,
+                    "d": 0.0,
+                    "m": 0.0,
+                    "r": [0.0, 0.0, 0.0],
+                    "I": [0.5 * inertia, 0.5 * inertia, inertia, 0.0, 0.0, 0.0],
+                }
+            ],
+        }
+    )
 
 
 def _simulate(ratio: float, kp: float, kd: float, samples: int = 800) -> float:
@@ -108,6 +125,7 @@ def test_the_default_inertias_are_inside_the_range_and_larger_ones_warn():
 
 # ---- the payload ----
 
+
 def test_payload_gravity_is_its_weight_through_the_jacobian_of_its_centre():
     """g(q) of the loaded arm minus the arm's is J_c(q)^T (-m_p gravity), J_c the Jacobian of the payload's centre."""
     robot = plant.load_robot("puma560")
@@ -127,9 +145,11 @@ def test_payload_mass_and_inertia_add_up():
     loaded = with_payload(robot, 3.0, [0.0, 0.0, 0.2]).links[-1]
     assert loaded.m == pytest.approx(last.m + 3.0)
     np.testing.assert_allclose(loaded.m * loaded.r, last.m * last.r + 3.0 * (robot.tool + [0, 0, 0.2]))
+
     # about the link origin the inertia of a point mass on the z-axis adds 3 * 0.2^2 to Ixx and Iyy, nothing to Izz
     def about_origin(link):
         return link.I + link.m * (link.r @ link.r * np.eye(3) - np.outer(link.r, link.r))
+
     np.testing.assert_allclose(about_origin(loaded) - about_origin(last), np.diag([0.12, 0.12, 0.0]), atol=1e-12)
     with pytest.raises(ValueError, match="payload_inertia"):
         PlantOptions(payload_inertia=(1.0, 1.0, 1.0, 2.0, 0.0, 0.0))
@@ -147,6 +167,7 @@ def test_plant_fmu_refuses_a_payload_inertia_that_is_none():
 
 
 # ---- the FMU's memory ----
+
 
 def _inputs(robot: plant.Robot, t: float) -> dict:
     q = 0.3 + 0.5 * np.sin(2.0 * t + np.arange(robot.n))
@@ -236,6 +257,7 @@ def test_fmu_states_reset_and_serialization_carry_the_memory():
 
 # ---- the laboratory configuration ----
 
+
 def _lab(name: str, scheme: str, **kw):
     return run_scenario(load_scenario(name), scheme, **kw)
 
@@ -282,8 +304,10 @@ def test_the_robust_loop_tracks_the_commanded_acceleration_with_friction():
 def test_lab_experiments_1_and_2_darac_flips_drrac_does_not():
     """Measured (FMUs): exp. 1 DARAC 14 passes, final error 9.9e-5 m, DRRAC 1 pass, 4.0e-4 m; exp. 2 DARAC 11 passes,
     DRRAC none, both 0.07934 m from the target, the distance of the nearest singular point."""
-    expected = {"puma-exp1-lab": {"DARAC": (10, 2e-4), "DRRAC": (1, 6e-4)},
-                "puma-exp2-lab": {"DARAC": (8, None), "DRRAC": (0, None)}}
+    expected = {
+        "puma-exp1-lab": {"DARAC": (10, 2e-4), "DRRAC": (1, 6e-4)},
+        "puma-exp2-lab": {"DARAC": (8, None), "DRRAC": (0, None)},
+    }
     for name, by_scheme in expected.items():
         for scheme, (passes, err) in by_scheme.items():
             s = _lab(name, scheme).summary()

@@ -1,8 +1,8 @@
 """VRRAC on random two-link cases (tests/robustness.py): targets inside, on and beyond the workspace boundaries,
 random starts, controller FMU on ideal computed torque. The README's figure is the same measurement with 200
 cases (``python tests/robustness.py``)."""
-import pytest
 
+import pytest
 import robustness
 
 N = 12  # 4 per region

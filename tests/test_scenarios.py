@@ -4,6 +4,7 @@ Expectations are the paper's statements (Sections 3.3 and 5) and geometry: the w
 the two-link arm at |p| = l1 + l2, the unreachable cylinder of radius d3 of the PUMA, and q4 + q6 being
 the only wrist freedom at q5 = 0.
 """
+
 from __future__ import annotations
 
 import math
@@ -37,9 +38,20 @@ def at(result, t: float) -> int:
 
 
 def test_shipped_scenarios_load():
-    assert scenario_names() == ["panda-reach", "panda-wrist", "puma-exp1", "puma-exp1-lab", "puma-exp2",
-                                "puma-exp2-lab", "puma-exp3", "puma-exp3-lab", "two-link-outside", "two-link-singular",
-                                "ur5e-reach", "ur5e-wrist"]
+    assert scenario_names() == [
+        "panda-reach",
+        "panda-wrist",
+        "puma-exp1",
+        "puma-exp1-lab",
+        "puma-exp2",
+        "puma-exp2-lab",
+        "puma-exp3",
+        "puma-exp3-lab",
+        "two-link-outside",
+        "two-link-singular",
+        "ur5e-reach",
+        "ur5e-wrist",
+    ]
     for name in scenario_names():
         sc = load_scenario(name)
         assert sc.name == name and sc.description and bool(sc.figures) == (sc.robot.name in ("Puma560", "TwoLinkArm"))
@@ -244,8 +256,9 @@ def test_singular_history_matches_the_two_link_closed_form():
     ],
 )
 def test_scenario_file_errors(change, message):
-    import tomllib
     from importlib import resources
+
+    import tomllib
 
     data = tomllib.loads(resources.files("drrac_ctrl").joinpath("scenarios", "puma-exp2.toml").read_text())
     data.update(change)
@@ -270,15 +283,20 @@ _DROP = object()  # a key removed from the table
         ("setpoint", {"kind": "line"}, "[setpoint]: a 'line' setpoint needs a duration > 0 s"),
         ("setpoint", {"t0": "soon"}, "[setpoint]: t0 must be a finite number"),
         ("setpoint", {"orientation": "start"}, "[setpoint]: orientation needs 4 numbers"),
-        ("start", {"seed_deg": [0, 0, 0, 0, 0, 0]}, "[start]: elbow, arm, wrist name(s) a branch of a closed form: "
-                                                    "numeric inverse kinematics takes the branch from seed_deg"),
+        (
+            "start",
+            {"seed_deg": [0, 0, 0, 0, 0, 0]},
+            "[start]: elbow, arm, wrist name(s) a branch of a closed form: "
+            "numeric inverse kinematics takes the branch from seed_deg",
+        ),
         ("start", {"orientation": [1, 0, 0, 0]}, "[start]: give one of wrist, wrist_deg and orientation"),
         ("start", {"orientation": [0, 0, 0, 0], "wrist": _DROP}, "[start]: quaternion (w, x, y, z) must be finite"),
     ],
 )
 def test_start_and_setpoint_errors_name_the_file_and_table(section, change, message):
-    import tomllib
     from importlib import resources
+
+    import tomllib
 
     data = tomllib.loads(resources.files("drrac_ctrl").joinpath("scenarios", "puma-exp2.toml").read_text())
     data[section] = {k: v for k, v in {**data[section], **change}.items() if v is not _DROP}
@@ -289,17 +307,29 @@ def test_start_and_setpoint_errors_name_the_file_and_table(section, change, mess
 
 
 def _start(robot: str, start: dict):
-    data = {"name": "t", "robot": robot, "stop_time": 1.0, "controller": {"task": "pose"}, "start": start,
-            "setpoint": {"target": [0.4, 0.1, 0.5]}}
+    data = {
+        "name": "t",
+        "robot": robot,
+        "stop_time": 1.0,
+        "controller": {"task": "pose"},
+        "start": start,
+        "setpoint": {"target": [0.4, 0.1, 0.5]},
+    }
     return parse_scenario(data, "t.toml")
 
 
-@pytest.mark.parametrize("robot, seed", [("ur5e", [0, -60, 90, -120, -90, 0]), ("panda", [0, -20, 0, -120, 0, 100, 45]),
-                                         ("puma560", [170, 80, -80, 10, 30, 10])])
+@pytest.mark.parametrize(
+    "robot, seed",
+    [
+        ("ur5e", [0, -60, 90, -120, -90, 0]),
+        ("panda", [0, -20, 0, -120, 0, 100, 45]),
+        ("puma560", [170, 80, -80, 10, 30, 10]),
+    ],
+)
 def test_position_and_orientation_starts_by_numeric_inverse_kinematics(robot, seed):
     """Any robot starts at a position and tool orientation, on the branch of the seed."""
-    from plant.kinematics import tool_pose
     from drrac_ctrl.orientation import quat_to_rot
+    from plant.kinematics import tool_pose
 
     quat = [0.0, 1.0, 0.0, 0.0]  # tool z-axis down
     sc = _start(robot, {"position": [0.35, -0.15, 0.45], "orientation": quat, "seed_deg": seed})
@@ -316,8 +346,9 @@ def test_closed_form_starts_stay_and_take_an_orientation():
     from plant.ik import puma_branch
     from plant.kinematics import tool_pose
 
-    sc = _start("puma560", {"position": [-0.1, 0.2, 0.8], "arm": "lefty", "elbow": "down",
-                            "orientation": [0.5, 0.5, 0.5, 0.5]})
+    sc = _start(
+        "puma560", {"position": [-0.1, 0.2, 0.8], "arm": "lefty", "elbow": "down", "orientation": [0.5, 0.5, 0.5, 0.5]}
+    )
     q0, _ = sc.initial_state()
     assert puma_branch(sc.robot, q0) == ("lefty", "down") and q0[4] >= 0
     np.testing.assert_allclose(tool_pose(sc.robot, q0)[:3, 3], [-0.1, 0.2, 0.8], atol=1e-12)
@@ -330,8 +361,15 @@ def test_closed_form_starts_stay_and_take_an_orientation():
 def test_wrist_joints():
     assert load_scenario("puma-exp3").wrist_joints == (4, 5, 6)
     assert load_scenario("two-link-outside").wrist_joints == ()
-    data = {"name": "t", "robot": "panda", "stop_time": 1.0, "controller": {}, "start": {"q_deg": [0] * 7},
-            "setpoint": {"target": [0.4, 0.1, 0.5]}, "wrist_joints": [5, 6, 7]}
+    data = {
+        "name": "t",
+        "robot": "panda",
+        "stop_time": 1.0,
+        "controller": {},
+        "start": {"q_deg": [0] * 7},
+        "setpoint": {"target": [0.4, 0.1, 0.5]},
+        "wrist_joints": [5, 6, 7],
+    }
     assert parse_scenario(data, "t.toml").wrist_joints == (5, 6, 7)
     with pytest.raises(ScenarioError, match="wrist_joints must be three distinct joint numbers"):
         parse_scenario({**data, "wrist_joints": [5, 5, 7]}, "t.toml")
@@ -347,8 +385,11 @@ def test_signed_singular_distance_changes_sign_through_a_wrist_singularity(robot
     from plant.robot import load_robot
 
     arm = load_robot(robot)
-    q0 = np.radians([10, -60, 80, -110, 25, 30]) if robot == "ur5e" else np.array(
-        [0.3, 0.4, -0.2, -0.467002423653011, 0.25, 1.2, 0.3])
+    q0 = (
+        np.radians([10, -60, 80, -110, 25, 30])
+        if robot == "ur5e"
+        else np.array([0.3, 0.4, -0.2, -0.467002423653011, 0.25, 1.2, 0.3])
+    )
     q = np.repeat(q0[None], 41, axis=0)
     q[:, wrist - 1] = np.linspace(0.25, -0.25, 41)  # the middle wrist joint through 0
     hist = singular_history(arm, "pose", q, np.zeros_like(q), np.zeros_like(q))
@@ -406,8 +447,9 @@ def test_path_setpoints_run_through_the_setpoint_source():
     import dataclasses
 
     target = [-0.05, 0.3, 0.75]  # a reachable point away from the cylinder
-    sc = dataclasses.replace(sc, setpoint={"kind": "min_jerk", "target": target, "duration": 1.0},
-                             controller={**sc.controller, "v_max": 0.0})
+    sc = dataclasses.replace(
+        sc, setpoint={"kind": "min_jerk", "target": target, "duration": 1.0}, controller={**sc.controller, "v_max": 0.0}
+    )
     r = run_scenario(sc, "DRRAC", stop_time=1.5)
     res = r.result
     assert columns(res, "controller.r")[-1] == pytest.approx(target, abs=1e-4)

@@ -1,4 +1,5 @@
 """Reference plant: torque saturation, substep count and classical RK4 against exact and tight solutions."""
+
 import dataclasses
 
 import numpy as np
@@ -14,12 +15,28 @@ TWO_LINK = load_robot("two_link")
 QN = np.array([0, np.pi / 4, np.pi, 0, np.pi / 4, 0])
 
 # One joint about the vertical axis: gravity does no work and q'' = (tau - b q' - c) / J exactly.
-ONE = parse_robot({
-    "name": "OneJoint", "gravity": [0.0, 0.0, -9.81], "tasks": {"position": [0]},
-    "links": [{"a": 0.2, "alpha_deg": 0.0, "d": 0.0, "m": 1.5, "r": [-0.1, 0.0, 0.0],
-               "I": [0.005, 0.005, 0.01, 0.0, 0.0, 0.0], "Jm": 1e-5, "G": 20.0, "B": 1e-3, "Tc": [0.002, -0.003],
-               "tau_max": 5.0}],
-})
+ONE = parse_robot(
+    {
+        "name": "OneJoint",
+        "gravity": [0.0, 0.0, -9.81],
+        "tasks": {"position": [0]},
+        "links": [
+            {
+                "a": 0.2,
+                "alpha_deg": 0.0,
+                "d": 0.0,
+                "m": 1.5,
+                "r": [-0.1, 0.0, 0.0],
+                "I": [0.005, 0.005, 0.01, 0.0, 0.0, 0.0],
+                "Jm": 1e-5,
+                "G": 20.0,
+                "B": 1e-3,
+                "Tc": [0.002, -0.003],
+                "tau_max": 5.0,
+            }
+        ],
+    }
+)
 J_ONE = 0.01 + 1.5 * 0.1**2 + 1e-5 * 20.0**2
 B_ONE, C_ONE = 1e-3 * 20.0**2, 0.002 * 20.0
 
@@ -42,8 +59,10 @@ def test_applied_torque_clips_at_tau_max():
     assert not saturated
 
 
-@pytest.mark.parametrize("H, h_int, n", [(0.003, 0.001, 3), (0.001, 0.001, 1), (0.0035, 0.001, 4),
-                                         (0.0005, 0.001, 1), (0.1, 0.01, 10), (0.3, 0.1, 3)])
+@pytest.mark.parametrize(
+    "H, h_int, n",
+    [(0.003, 0.001, 3), (0.001, 0.001, 1), (0.0035, 0.001, 4), (0.0005, 0.001, 1), (0.1, 0.01, 10), (0.3, 0.1, 3)],
+)
 def test_substep_count_is_ceil(H, h_int, n):
     assert substeps(H, h_int) == n
 
@@ -82,8 +101,14 @@ def _reference(q, qd, tau, H, opts):
     n = PUMA.n
 
     def f(_t, x):
-        return np.concatenate([x[n:], forward_dynamics(PUMA, x[:n], x[n:], tau, gravity=opts.gravity,
-                                                       friction=opts.friction, armature=opts.armature)])
+        return np.concatenate(
+            [
+                x[n:],
+                forward_dynamics(
+                    PUMA, x[:n], x[n:], tau, gravity=opts.gravity, friction=opts.friction, armature=opts.armature
+                ),
+            ]
+        )
 
     sol = solve_ivp(f, (0.0, H), np.concatenate([q, qd]), method="DOP853", rtol=1e-13, atol=1e-13)
     return sol.y[:n, -1], sol.y[n:, -1]
@@ -105,8 +130,7 @@ def test_rk4_converges_at_fourth_order():
     tau = np.array([5.0, 40.0, 8.0, 0.5, -0.3, 0.2])
     opts = PlantOptions(friction=False)
     _, qd_ref = _reference(QN, qd, tau, 0.08, opts)
-    errors = [np.linalg.norm(rk4_step(PUMA, QN, qd, tau, 0.08, h_int=h, opts=opts)[1] - qd_ref)
-              for h in (0.02, 0.01)]
+    errors = [np.linalg.norm(rk4_step(PUMA, QN, qd, tau, 0.08, h_int=h, opts=opts)[1] - qd_ref) for h in (0.02, 0.01)]
     assert 12 < errors[0] / errors[1] < 20  # 2^4 = 16
 
 
@@ -120,8 +144,15 @@ def test_a_diverged_state_is_reported_as_divergence():
 
 def test_a_mass_matrix_that_is_not_positive_definite_says_so():
     """A link without mass, inertia or motor has nothing for its joint torque to accelerate: M(q) = 0."""
-    ghost = parse_robot({"name": "Ghost", "gravity": [0.0, 0.0, -9.81], "tasks": {"position": [0]},
-                         "links": [{"a": 0.2, "alpha_deg": 0.0, "d": 0.0, "m": 0.0, "r": [0.0, 0.0, 0.0],
-                                    "I": [0.0] * 6}]})
-    with pytest.raises(ValueError, match=r"mass matrix M\(q\) of robot 'Ghost' is not positive definite at q = \[0\.3\]"):
+    ghost = parse_robot(
+        {
+            "name": "Ghost",
+            "gravity": [0.0, 0.0, -9.81],
+            "tasks": {"position": [0]},
+            "links": [{"a": 0.2, "alpha_deg": 0.0, "d": 0.0, "m": 0.0, "r": [0.0, 0.0, 0.0], "I": [0.0] * 6}],
+        }
+    )
+    with pytest.raises(
+        ValueError, match=r"mass matrix M\(q\) of robot 'Ghost' is not positive definite at q = \[0\.3\]"
+    ):
         forward_dynamics(ghost, np.array([0.3]), np.zeros(1), np.ones(1))

@@ -3,6 +3,7 @@
 FMPy's simulate_ssp is a Jacobi master with connections starting at zero (see drrac_ctrl/ssp.py), so the
 reference here is Master.run(ordering="jacobi", initial_inputs="zero") of the same scenario.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -18,8 +19,9 @@ from drrac_ctrl.ssp import PARAMETERS, experiment, export_ssp, run_ssp
 
 @pytest.fixture(scope="module")
 def exp2_archive(tmp_path_factory):
-    return export_ssp(load_scenario("puma-exp2"), tmp_path_factory.mktemp("ssp") / "exp2.ssp", scheme="DARAC",
-                      stop_time=0.3)
+    return export_ssp(
+        load_scenario("puma-exp2"), tmp_path_factory.mktemp("ssp") / "exp2.ssp", scheme="DARAC", stop_time=0.3
+    )
 
 
 def master_run(name: str, scheme: str, stop: float, **kw) -> np.ndarray:
@@ -51,7 +53,13 @@ def test_fmpy_ssp_simulation_equals_the_master(exp2_archive):
     assert n == 100
     np.testing.assert_allclose(ssp["time"], ours["time"][:n], atol=1e-12)
     # FMPy's row i holds the values after the step from t_i: the controller's sample i, the plant at t_(i+1).
-    for field in ("controller.tau[1]", "controller.tau[6]", "controller.pos_err", "controller.sigma_min", "controller.r[3]"):
+    for field in (
+        "controller.tau[1]",
+        "controller.tau[6]",
+        "controller.pos_err",
+        "controller.sigma_min",
+        "controller.r[3]",
+    ):
         np.testing.assert_allclose(ssp[field], ours[field][:n], rtol=0, atol=1e-12)
     for field in ("plant.q[1]", "plant.q[3]", "plant.qd[2]", "plant.qd[6]"):
         np.testing.assert_allclose(ssp[field], ours[field][1 : n + 1], rtol=0, atol=1e-12)

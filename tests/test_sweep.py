@@ -1,5 +1,6 @@
 """drrac sweep on dask.distributed: the same metrics as the runs made one by one, every row though a worker dies,
 errors as rows, --resume after an interruption, FMUs shipped to workers that could not build them."""
+
 from __future__ import annotations
 
 import math
@@ -44,22 +45,35 @@ def spec_file(tmp_path: Path, stop: float = 0.4, text: str = FORTY) -> Path:
 
 
 def _close(a, b) -> bool:  # equal, both missing, or both NaN
-    return a == b or (a is None and b is None) or (isinstance(a, float) and isinstance(b, float)
-                                                    and math.isnan(a) and math.isnan(b))
+    return (
+        a == b
+        or (a is None and b is None)
+        or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
+    )
 
 
 @pytest.fixture(scope="module")
 def cluster():
     """An existing cluster (2 worker processes) whose workers have neither an FMU cache nor a compiler."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=":0",
-                                  env={"DRRAC_FMU_CACHE": "/dev/null/no-cache", "CC": "false"}) as c:
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=":0",
+        env={"DRRAC_FMU_CACHE": "/dev/null/no-cache", "CC": "false"},
+    ) as c:
         yield c.scheduler_address
 
 
 def sweep_cli(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "drrac_ctrl.cli", "sweep", *args, "--no-progress"], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "drrac_ctrl.cli", "sweep", *args, "--no-progress"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_for_rows(path: Path, rows: int, proc: subprocess.Popen, timeout: float = 120.0) -> int:
@@ -84,12 +98,21 @@ def test_forty_runs_on_two_local_workers_equal_the_runs_one_by_one(tmp_path):
     for run, row in zip(sweep.runs(), rows):
         s = run_scenario(run.scenario, run.scheme).summary()  # in this process, fresh instances
         assert row["run_id"] == run.run_id and row["scheme"] == run.scheme
-        expected = {"t_end": s.t_end, "stopped": s.stopped is not None, "stop_reason": s.stopped,
-                    "t_singular": s.t_singular, "passes": s.passes, "final_pos_err": s.final_pos_err,
-                    "final_ori_err": s.final_ori_err, "t_1cm": s.t_1cm, "max_final_speed": max(s.final_speeds)}
+        expected = {
+            "t_end": s.t_end,
+            "stopped": s.stopped is not None,
+            "stop_reason": s.stopped,
+            "t_singular": s.t_singular,
+            "passes": s.passes,
+            "final_pos_err": s.final_pos_err,
+            "final_ori_err": s.final_ori_err,
+            "t_1cm": s.t_1cm,
+            "max_final_speed": max(s.final_speeds),
+        }
         for j in range(2):
-            expected.update({f"final_speed[{j + 1}]": s.final_speeds[j], f"travel[{j + 1}]": s.travel[j],
-                             f"net[{j + 1}]": s.net[j]})
+            expected.update(
+                {f"final_speed[{j + 1}]": s.final_speeds[j], f"travel[{j + 1}]": s.travel[j], f"net[{j + 1}]": s.net[j]}
+            )
         for key, value in expected.items():
             assert row[key] == value, (run.index, key)  # exactly: the FMUs are deterministic
     assert sum(r["stopped"] for r in rows) > 0 and any(r["passes"] for r in rows)  # the metrics vary
@@ -103,6 +126,7 @@ def test_fmi3_fmus_are_shipped_and_a_failing_run_is_a_row_with_its_error(cluster
     def cache_here() -> str:
         from drrac_ctrl.fmu import ensure_fmus
         from plant import load_robot
+
         try:
             ensure_fmus(load_robot("two_link"))
         except Exception as e:
@@ -112,10 +136,13 @@ def test_fmi3_fmus_are_shipped_and_a_failing_run_is_a_row_with_its_error(cluster
     with distributed.Client(cluster) as client:
         assert set(client.run(cache_here).values()) != {"built"}  # the workers cannot build or cache FMUs
     spec = tmp_path / "s.toml"
-    spec.write_text('scenario = "two-link-outside"\nschemes = ["DRRAC"]\n[set]\nstop_time = 0.2\n'
-                    "[grid]\nstart.position = [[0.0, 0.5], [0.0, 1.5], [0.5, 0.0]]\n")  # (0, 1.5) is out of reach
-    status = main(["sweep", str(spec), "--scheduler", cluster, "--out", str(tmp_path / "out"), "--no-progress",
-                   "--fmi", "3"])
+    spec.write_text(
+        'scenario = "two-link-outside"\nschemes = ["DRRAC"]\n[set]\nstop_time = 0.2\n'
+        "[grid]\nstart.position = [[0.0, 0.5], [0.0, 1.5], [0.5, 0.0]]\n"
+    )  # (0, 1.5) is out of reach
+    status = main(
+        ["sweep", str(spec), "--scheduler", cluster, "--out", str(tmp_path / "out"), "--no-progress", "--fmi", "3"]
+    )
     assert status == 4
     rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
     assert [r["start.position[2]"] for r in rows] == [0.5, 1.5, 0.0]

@@ -4,6 +4,7 @@ With ideal computed torque (eq. 5) away from singularities the tip obeys e'' = -
 line to a step target: with K_P = 100, K_D = 20 (critically damped, wn = 10 rad/s) the error from e0 is
 e(t) = e0 (1 + wn t) exp(-wn t), sampled at Ts = 5 ms with the torque held over each sample.
 """
+
 from __future__ import annotations
 
 import math

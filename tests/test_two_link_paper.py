@@ -10,10 +10,11 @@ Definitions used below:
 * "a pass through the singular point": q2 goes from beyond +delta to beyond -delta or back, delta = 0.01 rad
   (hysteresis, so that creeping of q2 ~ 1e-9 around zero at rest does not count as a pass).
 """
+
 import numpy as np
 import pytest
-
 from ideal_loop import simulate
+
 from plant import load_robot
 from plant.ik import two_link_ik
 

@@ -1,5 +1,6 @@
 """Workspace models against inverse kinematics and the Jacobian: a point is reachable exactly when the closed-form
 inverse kinematics finds joint angles for it, and the boundary of the reachable set is where the arm is singular."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,7 +25,7 @@ def test_regions_against_inverse_kinematics(name):
     for _ in range(60):
         p = space.sample("inside", rng, margin=0.01)
         q = ik(robot, p)  # reachable: raises otherwise
-        assert np.allclose(tool_pose(robot, q)[:len(p), 3], p, atol=1e-9)
+        assert np.allclose(tool_pose(robot, q)[: len(p), 3], p, atol=1e-9)
         assert space.distance(p) <= -0.01 and space.region(p) == "inside"
         p = space.sample("beyond", rng, margin=0.01, depth=0.3)
         with pytest.raises(ValueError, match="out of reach|inside the cylinder"):

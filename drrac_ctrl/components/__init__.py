@@ -9,12 +9,44 @@
   (:mod:`drrac_ctrl.interface`), so one flag switches a part between FMU and reference; :class:`IdealPlant`
   and :class:`SetpointSource`
 """
+
 from ..interface import has_orientation, position_size, sigma_size
-from .contract import (BOOLEAN, ENUMERATION, INTEGER, REAL, Component, ComponentError, FMUError, Port, Variable,
-                       base_names, expand)
+from .contract import (
+    BOOLEAN,
+    ENUMERATION,
+    INTEGER,
+    REAL,
+    Component,
+    ComponentError,
+    FMUError,
+    Port,
+    Variable,
+    base_names,
+    expand,
+)
 from .fmu_component import FMUComponent, FMUPool
 from .reference import IdealPlant, PythonComponent, ReferenceController, ReferencePlant, SetpointSource
 
-__all__ = ["BOOLEAN", "ENUMERATION", "INTEGER", "REAL", "Component", "ComponentError", "FMUComponent", "FMUError", "FMUPool",
-           "IdealPlant", "Port", "PythonComponent", "ReferenceController", "ReferencePlant", "SetpointSource",
-           "Variable", "base_names", "expand", "has_orientation", "position_size", "sigma_size"]
+__all__ = [
+    "BOOLEAN",
+    "ENUMERATION",
+    "INTEGER",
+    "REAL",
+    "Component",
+    "ComponentError",
+    "FMUComponent",
+    "FMUError",
+    "FMUPool",
+    "IdealPlant",
+    "Port",
+    "PythonComponent",
+    "ReferenceController",
+    "ReferencePlant",
+    "SetpointSource",
+    "Variable",
+    "base_names",
+    "expand",
+    "has_orientation",
+    "position_size",
+    "sigma_size",
+]

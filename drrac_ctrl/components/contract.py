@@ -11,21 +11,33 @@ setpoint source) computes its outputs in ``do_step(t, h)`` from its inputs at t 
 [t, t + h) - the outputs after the step belong to t; a continuous component (the plant) integrates
 over [t, t + h) and its outputs after the step belong to t + h.
 """
+
 from __future__ import annotations
 
 import re
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..interface import BOOLEAN, ENUMERATION, INTEGER, REAL
 
-__all__ = ["BOOLEAN", "ENUMERATION", "INTEGER", "REAL", "Component", "ComponentError", "FMUError", "Port",
-           "Variable", "base_names", "expand"]
+__all__ = [
+    "BOOLEAN",
+    "ENUMERATION",
+    "INTEGER",
+    "REAL",
+    "Component",
+    "ComponentError",
+    "FMUError",
+    "Port",
+    "Variable",
+    "base_names",
+    "expand",
+]
 
 _ARRAY_ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
 
@@ -44,7 +56,14 @@ class FMUError(ComponentError):
         super().__init__(
             f"FMU instance {instance!r} ({fmu}): {call} returned status {status} ({label}){when}\nFMU log:\n{lines}"
         )
-        self.instance, self.fmu, self.call, self.time, self.status, self.log = instance, fmu, call, time, status, list(log)
+        self.instance, self.fmu, self.call, self.time, self.status, self.log = (
+            instance,
+            fmu,
+            call,
+            time,
+            status,
+            list(log),
+        )
 
 
 @dataclass(frozen=True)

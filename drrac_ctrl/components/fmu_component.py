@@ -12,6 +12,7 @@ FMPy's wrappers, which log and check each call in Python: they are bare ctypes f
 FMU's library on C arrays prepared once (``_FMI2Calls``, ``_FMI3Calls``), returning the FMI status for the
 caller to check.
 """
+
 from __future__ import annotations
 
 import collections
@@ -20,18 +21,33 @@ import os
 import shutil
 import threading
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2ValueReference)
-from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float64, fmi3InstanceEnvironment, fmi3Int64,
-                       fmi3IntermediateUpdateCallback, fmi3LogMessageCallback, fmi3ValueReference)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Integer,
+    fmi2Real,
+    fmi2ValueReference,
+)
+from fmpy.fmi3 import (
+    FMU3Slave,
+    fmi3Boolean,
+    fmi3Float64,
+    fmi3InstanceEnvironment,
+    fmi3Int64,
+    fmi3IntermediateUpdateCallback,
+    fmi3LogMessageCallback,
+    fmi3ValueReference,
+)
 
 from ..interface import VENDOR_TOOL
 from .contract import BOOLEAN, ENUMERATION, INTEGER, REAL, Component, ComponentError, FMUError, Port, Variable
@@ -172,29 +188,40 @@ class _FMI3Calls:
         if port.c_buffer is not None:
             values, buffer, bare = port.values, port.c_buffer, call
             if write:
+
                 def call() -> int:
                     buffer[:] = values
                     return bare()
             else:
+
                 def call() -> int:
                     status = bare()
                     values[:] = buffer
                     return status
+
         call.fmi_function = name
         return call
 
     def step(self) -> Callable[[float, float], int]:
         """fmi3DoStep(t, h) without an FMU state set back before t."""
         do_step, instance, comp = self.dll["fmi3DoStep"], self.instance, self.comp
-        do_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
-                            *[ctypes.POINTER(fmi3Boolean)] * 3, ctypes.POINTER(fmi3Float64))
+        do_step.argtypes = (
+            ctypes.c_void_p,
+            ctypes.c_double,
+            ctypes.c_double,
+            ctypes.c_bool,
+            *[ctypes.POINTER(fmi3Boolean)] * 3,
+            ctypes.POINTER(fmi3Float64),
+        )
         outputs, terminate = comp._step_outputs, comp._step_flags[1]
 
         def step(t: float, h: float) -> int:
             status = do_step(instance, t, h, True, *outputs)
             if terminate and status <= 1:  # a failed step is reported by its status
-                raise ComponentError(f"FMU instance {comp.name!r} ({comp.path.name}): fmi3DoStep at t = {t:.9g} s "
-                                     "asked to end the simulation (terminateSimulation)")
+                raise ComponentError(
+                    f"FMU instance {comp.name!r} ({comp.path.name}): fmi3DoStep at t = {t:.9g} s "
+                    "asked to end the simulation (terminateSimulation)"
+                )
             return status
 
         step.fmi_function = "fmi3DoStep"
@@ -207,8 +234,10 @@ def _holds_samples(path: Path) -> bool:
 
     with zipfile.ZipFile(path) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
-    return (root.find(f"VendorAnnotations/Tool[@name='{VENDOR_TOOL}']/ZeroOrderHold") is not None or
-            root.find(f"Annotations/Annotation[@type='{VENDOR_TOOL}']/ZeroOrderHold") is not None)
+    return (
+        root.find(f"VendorAnnotations/Tool[@name='{VENDOR_TOOL}']/ZeroOrderHold") is not None
+        or root.find(f"Annotations/Annotation[@type='{VENDOR_TOOL}']/ZeroOrderHold") is not None
+    )
 
 
 _TYPES = {"Real": REAL, "Float64": REAL, INTEGER: INTEGER, BOOLEAN: BOOLEAN, ENUMERATION: ENUMERATION}
@@ -240,8 +269,11 @@ class FMUPool:
         key = path.resolve()
         with self._lock:
             if key not in self._extracted:
-                self._extracted[key] = (_holds_samples(path), read_model_description(str(path), validate=False),
-                                        extract(str(path)))
+                self._extracted[key] = (
+                    _holds_samples(path),
+                    read_model_description(str(path), validate=False),
+                    extract(str(path)),
+                )
             return self._extracted[key]
 
     def take(self, key: tuple) -> _Instance | None:
@@ -282,8 +314,16 @@ class FMUComponent(Component):
     captured through the logger callback (the last ``log_lines`` of them) and reported with any error.
     """
 
-    def __init__(self, name: str, path: str | Path, *, sampled: bool | None = None, debug_logging: bool = False,
-                 log_lines: int = 50, pool: FMUPool | None = None):
+    def __init__(
+        self,
+        name: str,
+        path: str | Path,
+        *,
+        sampled: bool | None = None,
+        debug_logging: bool = False,
+        log_lines: int = 50,
+        pool: FMUPool | None = None,
+    ):
         self.name, self.path, self.debug_logging, self.pool = name, Path(path), debug_logging, pool
         if not self.path.is_file():
             raise FileNotFoundError(f"FMU file {self.path} does not exist (build it with `drrac build`)")
@@ -295,8 +335,9 @@ class FMUComponent(Component):
         self.sampled = held if sampled is None else sampled
         self.fmi = {"2.0": 2, "3.0": 3}.get(self.md.fmiVersion)
         if self.fmi is None or self.md.coSimulation is None:
-            raise ValueError(f"{self.path} is not an FMI 2.0 or 3.0 co-simulation FMU (FMI version "
-                             f"{self.md.fmiVersion})")
+            raise ValueError(
+                f"{self.path} is not an FMI 2.0 or 3.0 co-simulation FMU (FMI version {self.md.fmiVersion})"
+            )
         indicators = {u.variable.name for u in getattr(self.md, "eventIndicators", [])}
         self.variables = {}
         for v in self.md.modelVariables:
@@ -306,8 +347,15 @@ class FMUComponent(Component):
             items = tuple((item.name, int(item.value)) for item in v.declaredType.items) if kind == ENUMERATION else ()
             unit = v.unit or getattr(v.declaredType, "unit", None) or ""
             self.variables[v.name] = Variable(
-                v.name, kind, v.causality, int(v.valueReference), _parse_start(kind, v.start), items,
-                v.description or "", unit, v.variability or "",
+                v.name,
+                kind,
+                v.causality,
+                int(v.valueReference),
+                _parse_start(kind, v.start),
+                items,
+                v.description or "",
+                unit,
+                v.variability or "",
             )
         self.unzipdir: str | None = unzipdir or extract(str(self.path))
         self.log: collections.deque[str] = collections.deque(maxlen=log_lines)
@@ -354,8 +402,12 @@ class FMUComponent(Component):
             self.log = collections.deque(maxlen=self.log.maxlen)
         self.log.clear()
         self._callbacks = None
-        args = dict(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                    modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        args = dict(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
         self.fmu = FMU2Slave(**args) if self.fmi == 2 else FMU3Slave(**args)
         if self.fmi == 2:
             call = "fmi2Instantiate"
@@ -369,14 +421,25 @@ class FMUComponent(Component):
             call = "fmi3InstantiateCoSimulation"
             resources = str(Path(self.unzipdir) / "resources") + os.sep
             instance = self.fmu.component = self.fmu.fmi3InstantiateCoSimulation(
-                self.name.encode(), self.md.guid.encode(), resources.encode(), False, self.debug_logging, False,
-                False, (fmi3ValueReference * 0)(), 0, fmi3InstanceEnvironment(_log_key(self.log)),
-                _LOG_MESSAGE, _NO_INTERMEDIATE_UPDATE)
+                self.name.encode(),
+                self.md.guid.encode(),
+                resources.encode(),
+                False,
+                self.debug_logging,
+                False,
+                False,
+                (fmi3ValueReference * 0)(),
+                0,
+                fmi3InstanceEnvironment(_log_key(self.log)),
+                _LOG_MESSAGE,
+                _NO_INTERMEDIATE_UPDATE,
+            )
         if not instance:
             self.fmu = None
             lines = "\n".join(f"  {line}" for line in self.log) or "  (the FMU logged nothing)"
-            raise ComponentError(f"FMU instance {self.name!r} ({self.path.name}): {call} returned NULL\n"
-                                 f"FMU log:\n{lines}")
+            raise ComponentError(
+                f"FMU instance {self.name!r} ({self.path.name}): {call} returned NULL\nFMU log:\n{lines}"
+            )
         if self.pool is not None:
             self.pool.instantiations += 1
 

@@ -2,10 +2,11 @@
 FMUs from the same interface tables (:mod:`drrac_ctrl.interface`), so one flag switches a part between
 FMU and reference; and the other parts of a scenario, ideal computed torque and the setpoint source.
 """
+
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -34,9 +35,18 @@ class PythonComponent(Component):
         self._start: list[float] = []
         self._v = np.zeros(0)
 
-    def _declare(self, name: str, causality: str, start: float | int | bool | Sequence = 0.0, *,
-                 type: str = REAL, size: int | None = None, items: tuple[tuple[str, int], ...] = (),
-                 description: str = "", unit: str = "") -> slice:
+    def _declare(
+        self,
+        name: str,
+        causality: str,
+        start: float | int | bool | Sequence = 0.0,
+        *,
+        type: str = REAL,
+        size: int | None = None,
+        items: tuple[tuple[str, int], ...] = (),
+        description: str = "",
+        unit: str = "",
+    ) -> slice:
         """Declare a scalar (size None) or an array name[1..size]; returns its slice of the value array.
 
         ``unit`` is spelt as the FMUs spell it ("rad/s2", "N.m", "1").
@@ -57,9 +67,17 @@ class PythonComponent(Component):
         slots: dict[str, slice] = {}
         for s in scalars:
             vr = len(self._start)
-            self.variables[s.name] = Variable(s.name, s.type, s.causality, vr, s.start,
-                                              tuple((name, value) for name, value, _ in s.items), s.description,
-                                              s.unit, s.variability)
+            self.variables[s.name] = Variable(
+                s.name,
+                s.type,
+                s.causality,
+                vr,
+                s.start,
+                tuple((name, value) for name, value, _ in s.items),
+                s.description,
+                s.unit,
+                s.variability,
+            )
             self._start.append(0.0 if s.start is None else float(s.start))
             slots[s.row] = slice(slots[s.row].start if s.row in slots else vr, vr + 1)
         return slots
@@ -120,15 +138,19 @@ class ReferenceController(PythonComponent):
             return
         strict = self._v[self._at["strict_sampling"]][0]
         if strict and (len(ks) > 1 or abs(t - (self._t0 + ks[0] * Ts)) > sample_tolerance(t, Ts)):
-            raise ValueError(f"the step from t = {t:.12g} to {t + h:.12g} holds its inputs into the sample instant "
-                             f"{self._t0 + ks[-1] * Ts:.12g} (strict_sampling = true); use steps that divide Ts = {Ts:g}")
+            raise ValueError(
+                f"the step from t = {t:.12g} to {t + h:.12g} holds its inputs into the sample instant "
+                f"{self._t0 + ks[-1] * Ts:.12g} (strict_sampling = true); use steps that divide Ts = {Ts:g}"
+            )
         if not self.controller.stateful:
             self._publish()
             return
         if len(ks) > MAX_STEP_SAMPLES:
-            raise ValueError(f"the step from t = {t:.12g} to {t + h:.12g} holds its inputs into {len(ks)} sample "
-                             f"instants; robust joint control computes each in turn, at most {MAX_STEP_SAMPLES} in one "
-                             f"step: use steps of at most {MAX_STEP_SAMPLES * Ts:.12g} s")
+            raise ValueError(
+                f"the step from t = {t:.12g} to {t + h:.12g} holds its inputs into {len(ks)} sample "
+                f"instants; robust joint control computes each in turn, at most {MAX_STEP_SAMPLES} in one "
+                f"step: use steps of at most {MAX_STEP_SAMPLES * Ts:.12g} s"
+            )
         for _ in ks:
             self._publish()
 
@@ -137,15 +159,21 @@ class ReferenceController(PythonComponent):
         v, at, ctrl = self._v, self._at, self.controller
         pos, ori = ctrl.pos_axes, ctrl.ori_axes
         out = ctrl.sample(
-            v[at["q"]], v[at["qd"]], v[at["r_d"]][pos], v_d=v[at["v_d"]][pos], a_d=v[at["a_d"]][pos],
-            quat_d=v[at["quat_d"]] if "quat_d" in at else None, omega_d=v[at["omega_d"]][ori],
-            alpha_d=v[at["alpha_d"]][ori], advance=advance,
+            v[at["q"]],
+            v[at["qd"]],
+            v[at["r_d"]][pos],
+            v_d=v[at["v_d"]][pos],
+            a_d=v[at["a_d"]][pos],
+            quat_d=v[at["quat_d"]] if "quat_d" in at else None,
+            omega_d=v[at["omega_d"]][ori],
+            alpha_d=v[at["alpha_d"]][ori],
+            advance=advance,
         )
         for name in self._outputs:
             value = np.atleast_1d(getattr(out, name))
             slot = v[at[name]]
             slot[: value.size] = value
-            slot[value.size:] = 0.0
+            slot[value.size :] = 0.0
 
 
 class ReferencePlant(PythonComponent):
@@ -192,20 +220,28 @@ class ReferencePlant(PythonComponent):
         if getattr(port, "reads_derivative", False) and self.opts is not None:
             o = self.opts
             tau, _ = applied_torque(self.robot, self._v[self._at["tau"]], o)
-            self._v[self._at["der(qd)"]] = forward_dynamics(loaded(self.robot, o), self.q, self.qd, tau,
-                                                            gravity=o.gravity, friction=o.friction,
-                                                            armature=o.armature)
+            self._v[self._at["der(qd)"]] = forward_dynamics(
+                loaded(self.robot, o), self.q, self.qd, tau, gravity=o.gravity, friction=o.friction, armature=o.armature
+            )
         super().read(port)
 
     def do_step(self, t: float, h: float) -> None:
-        self.q, self.qd, saturated = rk4_step(self.robot, self.q, self.qd, self._v[self._at["tau"]], h,
-                                              opts=self.opts)
+        self.q, self.qd, saturated = rk4_step(self.robot, self.q, self.qd, self._v[self._at["tau"]], h, opts=self.opts)
         self._publish(saturated)
 
 
 _IDEAL = ("q0", "qd0", "q", "qd", "r")  # the plant FMU's variables the ideal plant has too
-_COMMAND = Row("qdd", REAL, "input", "continuous", "commanded acceleration q''* of joint {i}, held over a step",
-               "", JOINTS, "rad/s2", 0.0)
+_COMMAND = Row(
+    "qdd",
+    REAL,
+    "input",
+    "continuous",
+    "commanded acceleration q''* of joint {i}, held over a step",
+    "",
+    JOINTS,
+    "rad/s2",
+    0.0,
+)
 
 
 class IdealPlant(PythonComponent):
@@ -251,8 +287,11 @@ class SetpointSource(PythonComponent):
         k = position_size(robot)
         if schedule.size != k:
             raise ValueError(f"setpoint has {schedule.size} position components, robot {robot.name!r} needs {k}")
-        rows = [dataclasses.replace(row, causality="output", variability="discrete")
-                for row in interface.CONTROLLER if row.name in _SETPOINTS]
+        rows = [
+            dataclasses.replace(row, causality="output", variability="discrete")
+            for row in interface.CONTROLLER
+            if row.name in _SETPOINTS
+        ]
         self._at = self._declare_interface(interface.expand(rows, robot))
 
     def do_step(self, t: float, h: float) -> None:

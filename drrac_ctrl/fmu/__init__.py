@@ -15,12 +15,43 @@ fmu_src/fmi3 and the generated files, buildDescription.xml) that also carries th
 
 The command ``python build_fmu.py`` (a checkout) and ``drrac build`` run :func:`build_fmus`.
 """
-from .build import (CFLAGS, FMI3_SUBDIR, SANITIZE_FLAGS, SANITIZED_SUBDIR, build_fmus, compiler, compiler_identity,
-                    content_hash, fmi_headers_dir, fmus_dir, source_hash)
+
+from .build import (
+    CFLAGS,
+    FMI3_SUBDIR,
+    SANITIZE_FLAGS,
+    SANITIZED_SUBDIR,
+    build_fmus,
+    compiler,
+    compiler_identity,
+    content_hash,
+    fmi_headers_dir,
+    fmus_dir,
+    source_hash,
+)
 from .cache import cache_dir, ensure_fmus
 from .codegen import core_headers, robot_c_source
 from .spec import DEFAULT_OUT, FMI_VERSIONS, FMU_SRC, KINDS, FmuSpec
 
-__all__ = ["CFLAGS", "DEFAULT_OUT", "FMI3_SUBDIR", "FMI_VERSIONS", "FMU_SRC", "KINDS", "SANITIZED_SUBDIR",
-           "SANITIZE_FLAGS", "FmuSpec", "build_fmus", "cache_dir", "compiler", "compiler_identity", "content_hash",
-           "core_headers", "ensure_fmus", "fmi_headers_dir", "fmus_dir", "robot_c_source", "source_hash"]
+__all__ = [
+    "CFLAGS",
+    "DEFAULT_OUT",
+    "FMI3_SUBDIR",
+    "FMI_VERSIONS",
+    "FMU_SRC",
+    "KINDS",
+    "SANITIZED_SUBDIR",
+    "SANITIZE_FLAGS",
+    "FmuSpec",
+    "build_fmus",
+    "cache_dir",
+    "compiler",
+    "compiler_identity",
+    "content_hash",
+    "core_headers",
+    "ensure_fmus",
+    "fmi_headers_dir",
+    "fmus_dir",
+    "robot_c_source",
+    "source_hash",
+]

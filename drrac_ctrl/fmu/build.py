@@ -7,6 +7,7 @@ GUID is made from it, so an FMU whose GUID matches is current. Each FMU also rec
 comment) the hash without the compiler: without a compiler an existing FMU of the same sources is used
 as it is, and only a missing or outdated one needs a compiler.
 """
+
 from __future__ import annotations
 
 import functools
@@ -32,8 +33,7 @@ LDFLAGS = ["-shared"]
 LIBS = ["-lm"]
 # Added to compiling and linking for sanitize=True. The binary then needs the sanitizer runtime loaded first,
 # by an executable linked with the same flags.
-SANITIZE_FLAGS = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined",
-                  "-g"]
+SANITIZE_FLAGS = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined", "-g"]
 SANITIZED_SUBDIR = "sanitized"
 FMI3_SUBDIR = "fmi3"  # FMI 3.0 FMUs go here, with the names of the FMI 2.0 ones
 _STAMP = "drrac sources "  # the zip comment: this, then the hash without the compiler
@@ -74,7 +74,7 @@ def compiler_identity(cc: str) -> str:
     return _version(cc, os.path.realpath(path), key)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _version(cc: str, realpath: str, stat_key: tuple | None) -> str:
     try:
         run = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=60)
@@ -152,7 +152,7 @@ def _stamp(path: Path) -> tuple[str | None, str | None]:
     except (OSError, KeyError, zipfile.BadZipFile):
         return None, None
     m = re.search(r'(?:guid|instantiationToken)="([^"]+)"', head)
-    return (m.group(1) if m else None), (comment[len(_STAMP):] if comment.startswith(_STAMP) else None)
+    return (m.group(1) if m else None), (comment[len(_STAMP) :] if comment.startswith(_STAMP) else None)
 
 
 def _platform(fmi: int) -> tuple[str, str]:
@@ -160,8 +160,10 @@ def _platform(fmi: int) -> tuple[str, str]:
     import fmpy
 
     if fmpy.platform not in ("linux64", "darwin64"):
-        raise RuntimeError(f"building FMU binaries is supported on linux64 and darwin64, not {fmpy.platform}; "
-                           "the FMU's sources/ can be compiled with `fmpy compile`")
+        raise RuntimeError(
+            f"building FMU binaries is supported on linux64 and darwin64, not {fmpy.platform}; "
+            "the FMU's sources/ can be compiled with `fmpy compile`"
+        )
     return fmpy.platform if fmi == 2 else fmpy.platform_tuple, fmpy.sharedLibraryExtension
 
 
@@ -207,8 +209,9 @@ def fmus_dir(out_dir: str | Path, fmi: int = 2, sanitize: bool = False) -> Path:
     return folder / SANITIZED_SUBDIR if sanitize else folder
 
 
-def build_fmus(robots, out_dir: str | Path = DEFAULT_OUT, kinds=KINDS, sanitize: bool = False,
-               fmi: int = 2) -> dict[str, dict[str, Path]]:
+def build_fmus(
+    robots, out_dir: str | Path = DEFAULT_OUT, kinds=KINDS, sanitize: bool = False, fmi: int = 2
+) -> dict[str, dict[str, Path]]:
     """Build the controller and plant FMU (or the given kinds) of each robot (name, .toml path or plant.Robot)
     for FMI version ``fmi`` (2 or 3) into :func:`fmus_dir` (FMI 3.0: out_dir/fmi3).
 
@@ -234,21 +237,21 @@ def build_fmus(robots, out_dir: str | Path = DEFAULT_OUT, kinds=KINDS, sanitize:
 
     todo = [spec for spec in specs if not current(spec)]
     if todo:
-        _compile(todo, compiler(), sanitize, fmi, {s: guids[s] for s in todo}, {s: targets[s] for s in todo},
-                 stamps)
+        _compile(todo, compiler(), sanitize, fmi, {s: guids[s] for s in todo}, {s: targets[s] for s in todo}, stamps)
     result: dict[str, dict[str, Path]] = {}
     for spec in specs:
         result.setdefault(spec.robot.name, {})[spec.kind] = targets[spec]
     return result
 
 
-def _compile(todo: list[FmuSpec], cc: str, sanitize: bool, fmi: int, guids: dict, targets: dict,
-             stamps: dict) -> None:
+def _compile(todo: list[FmuSpec], cc: str, sanitize: bool, fmi: int, guids: dict, targets: dict, stamps: dict) -> None:
     cflags, ldflags = flags(sanitize)
     binaries, suffix = _platform(fmi)
     includes = ["-I", str(fmi_headers_dir())]
-    with tempfile.TemporaryDirectory(prefix="drrac-fmu-") as tmp, \
-            ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+    with (
+        tempfile.TemporaryDirectory(prefix="drrac-fmu-") as tmp,
+        ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool,
+    ):
         tmp = Path(tmp)
         trees, libs = {}, {}
         for spec in todo:
@@ -257,8 +260,12 @@ def _compile(todo: list[FmuSpec], cc: str, sanitize: bool, fmi: int, guids: dict
             libs[spec] = tree / "binaries" / binaries / f"{spec.model_identifier}{suffix}"
             libs[spec].parent.mkdir(parents=True)
         # The files that do not depend on the robot are the same in every tree: compiled once, from the first.
-        common = {f: next(s for s in todo if f in s.sources)
-                  for spec in todo for f in spec.sources if f.endswith(".c") and f in ROBOT_INDEPENDENT}
+        common = {
+            f: next(s for s in todo if f in s.sources)
+            for spec in todo
+            for f in spec.sources
+            if f.endswith(".c") and f in ROBOT_INDEPENDENT
+        }
 
         def obj(spec: FmuSpec | None, f: str) -> Path:
             """The object file of source f, shared by all FMUs (spec None) or of one FMU."""
@@ -271,8 +278,12 @@ def _compile(todo: list[FmuSpec], cc: str, sanitize: bool, fmi: int, guids: dict
             return pool.submit(_run_cc, [cc, *cflags, "-c", "-I", str(src), *includes, str(src / f), "-o", str(out)], f)
 
         jobs = [compile_one(owner, f, obj(None, f)) for f, owner in sorted(common.items())]
-        jobs += [compile_one(spec, f, obj(spec, f))
-                 for spec in todo for f in spec.sources if f.endswith(".c") and f not in ROBOT_INDEPENDENT]
+        jobs += [
+            compile_one(spec, f, obj(spec, f))
+            for spec in todo
+            for f in spec.sources
+            if f.endswith(".c") and f not in ROBOT_INDEPENDENT
+        ]
         for job in jobs:
             job.result()
 

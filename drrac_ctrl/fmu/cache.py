@@ -5,6 +5,7 @@ and builds the FMUs on first use into a cache keyed by their content. Bundling p
 the wheel platform-specific, could not cover robot descriptions a user writes (they need a compile
 anyway), and would go stale silently; a build takes seconds and needs only a C compiler.
 """
+
 from __future__ import annotations
 
 import hashlib

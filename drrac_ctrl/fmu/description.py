@@ -1,4 +1,5 @@
 """The XML of an FMU: modelDescription.xml (FMI 2.0 or 3.0) and sources/buildDescription.xml."""
+
 from __future__ import annotations
 
 import math
@@ -9,10 +10,16 @@ from .spec import FmuSpec
 
 GENERATION_TOOL = "drrac (drrac_ctrl.fmu)"
 # FMI 3.0: the unit an importer shows a variable in, if not its own (factor: shown = factor * value).
-DISPLAY_UNITS: dict[str, tuple[str, float]] = {"rad": ("deg", 180.0 / math.pi), "rad/s": ("deg/s", 180.0 / math.pi),
-                                               "rad/s2": ("deg/s2", 180.0 / math.pi)}
-_LOG_CATEGORIES = (("logEvents", "controller samples computed"), ("logStatusError", "errors (always logged)"),
-                   ("logCalls", "every FMI function call"))
+DISPLAY_UNITS: dict[str, tuple[str, float]] = {
+    "rad": ("deg", 180.0 / math.pi),
+    "rad/s": ("deg/s", 180.0 / math.pi),
+    "rad/s2": ("deg/s2", 180.0 / math.pi),
+}
+_LOG_CATEGORIES = (
+    ("logEvents", "controller samples computed"),
+    ("logStatusError", "errors (always logged)"),
+    ("logCalls", "every FMI function call"),
+)
 
 
 def _fmt(x: float | int | bool) -> str:
@@ -54,17 +61,35 @@ def _fmi2_description(spec: FmuSpec, guid: str) -> str:
     variables = spec.variables
     index = {v.name: i + 1 for i, v in enumerate(variables)}
     files = [f for f in spec.sources if f.endswith(".c")]
-    root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=spec.model_identifier, guid=guid,
-                      description=spec.description, generationTool=GENERATION_TOOL,
-                      variableNamingConvention="structured",
-                      numberOfEventIndicators=str(spec.n_event_indicators))
-    caps = dict(modelIdentifier=spec.model_identifier, canGetAndSetFMUstate="true", canSerializeFMUstate="true",
-                providesDirectionalDerivative="false")
+    root = ET.Element(
+        "fmiModelDescription",
+        fmiVersion="2.0",
+        modelName=spec.model_identifier,
+        guid=guid,
+        description=spec.description,
+        generationTool=GENERATION_TOOL,
+        variableNamingConvention="structured",
+        numberOfEventIndicators=str(spec.n_event_indicators),
+    )
+    caps = dict(
+        modelIdentifier=spec.model_identifier,
+        canGetAndSetFMUstate="true",
+        canSerializeFMUstate="true",
+        providesDirectionalDerivative="false",
+    )
     interfaces = []
     if spec.model_exchange:
         interfaces.append(ET.SubElement(root, "ModelExchange", **caps))
-    interfaces.append(ET.SubElement(root, "CoSimulation", **caps, canHandleVariableCommunicationStepSize="true",
-                                    canInterpolateInputs="false", maxOutputDerivativeOrder="0"))
+    interfaces.append(
+        ET.SubElement(
+            root,
+            "CoSimulation",
+            **caps,
+            canHandleVariableCommunicationStepSize="true",
+            canInterpolateInputs="false",
+            maxOutputDerivativeOrder="0",
+        )
+    )
     for interface in interfaces:
         sf = ET.SubElement(interface, "SourceFiles")
         for f in files:
@@ -84,8 +109,13 @@ def _fmi2_description(spec: FmuSpec, guid: str) -> str:
         ET.SubElement(tool, "ZeroOrderHold", periodVariable="Ts")
     mv = ET.SubElement(root, "ModelVariables")
     for vr, v in enumerate(variables):
-        attrs = dict(name=v.name, valueReference=str(vr), description=v.description, causality=v.causality,
-                     variability=v.variability)
+        attrs = dict(
+            name=v.name,
+            valueReference=str(vr),
+            description=v.description,
+            causality=v.causality,
+            variability=v.variability,
+        )
         if v.causality in ("output", "local"):
             attrs["initial"] = "calculated"
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
@@ -121,8 +151,9 @@ def _fmi2_description(spec: FmuSpec, guid: str) -> str:
     if derivatives:
         unknowns("Derivatives", derivatives)
     # Every output and derivative is calculated, as are the states (q, qd, from q0, qd0).
-    initial = sorted({*outputs, *derivatives, *(v.derivative_of for v in variables if v.derivative_of)},
-                     key=index.__getitem__)
+    initial = sorted(
+        {*outputs, *derivatives, *(v.derivative_of for v in variables if v.derivative_of)}, key=index.__getitem__
+    )
     unknowns("InitialUnknowns", initial)
     return _xml(root)
 
@@ -130,12 +161,20 @@ def _fmi2_description(spec: FmuSpec, guid: str) -> str:
 def event_indicator_descriptions(spec: FmuSpec) -> list[str]:
     """What each Model Exchange event indicator z[k] watches (core/plant.h orders them)."""
     n = spec.robot.n if spec.n_event_indicators else 0
-    friction = ("the velocity of slipping joint {j}, or the torque holding stuck joint {j} below its upper "
-                "Coulomb level", "the torque holding stuck joint {j} above its lower Coulomb level (1 while it slips)")
-    saturation = ("the torque of joint {j} against its upper limit tau_max", "the torque of joint {j} against its "
-                  "lower limit -tau_max")
-    return [f"event indicator: {text.format(j=j + 1)} (Model Exchange; 1 in Co-Simulation)"
-            for texts in (friction, saturation) for j in range(n) for text in texts]
+    friction = (
+        "the velocity of slipping joint {j}, or the torque holding stuck joint {j} below its upper Coulomb level",
+        "the torque holding stuck joint {j} above its lower Coulomb level (1 while it slips)",
+    )
+    saturation = (
+        "the torque of joint {j} against its upper limit tau_max",
+        "the torque of joint {j} against its lower limit -tau_max",
+    )
+    return [
+        f"event indicator: {text.format(j=j + 1)} (Model Exchange; 1 in Co-Simulation)"
+        for texts in (friction, saturation)
+        for j in range(n)
+        for text in texts
+    ]
 
 
 def _fmi3_description(spec: FmuSpec, guid: str) -> str:
@@ -144,9 +183,15 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
     variables = spec.variables
     vr = {v.name: i for i, v in enumerate(variables)}
     vr_time = len(variables)
-    root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=spec.model_identifier,
-                      instantiationToken=guid, description=spec.description, generationTool=GENERATION_TOOL,
-                      variableNamingConvention="structured")
+    root = ET.Element(
+        "fmiModelDescription",
+        fmiVersion="3.0",
+        modelName=spec.model_identifier,
+        instantiationToken=guid,
+        description=spec.description,
+        generationTool=GENERATION_TOOL,
+        variableNamingConvention="structured",
+    )
     caps = dict(modelIdentifier=spec.model_identifier, canGetAndSetFMUState="true", canSerializeFMUState="true")
     if spec.model_exchange:
         ET.SubElement(root, "ModelExchange", **caps, needsCompletedIntegratorStep="true")
@@ -163,8 +208,13 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
     mv = ET.SubElement(root, "ModelVariables")
     tag = {REAL: "Float64", ENUMERATION: "Enumeration", BOOLEAN: "Boolean"}
     for i, v in enumerate(variables):
-        attrs = dict(name=v.name, valueReference=str(i), description=v.description, causality=v.causality,
-                     variability=v.variability)
+        attrs = dict(
+            name=v.name,
+            valueReference=str(i),
+            description=v.description,
+            causality=v.causality,
+            variability=v.variability,
+        )
         if v.causality in ("output", "local"):
             attrs["initial"] = "calculated"
         if v.declared_type:
@@ -183,12 +233,28 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
         if v.derivative_of:
             attrs["derivative"] = str(vr[v.derivative_of])
         ET.SubElement(mv, tag[v.type], attrs)
-    ET.SubElement(mv, "Float64", name="time", valueReference=str(vr_time), causality="independent",
-                  variability="continuous", description="simulation time", unit="s")
+    ET.SubElement(
+        mv,
+        "Float64",
+        name="time",
+        valueReference=str(vr_time),
+        causality="independent",
+        variability="continuous",
+        description="simulation time",
+        unit="s",
+    )
     indicators = event_indicator_descriptions(spec)
     for k, text in enumerate(indicators):
-        ET.SubElement(mv, "Float64", name=f"z[{k + 1}]", valueReference=str(vr_time + 1 + k), description=text,
-                      causality="local", variability="continuous", initial="calculated")
+        ET.SubElement(
+            mv,
+            "Float64",
+            name=f"z[{k + 1}]",
+            valueReference=str(vr_time + 1 + k),
+            description=text,
+            causality="local",
+            variability="continuous",
+            initial="calculated",
+        )
     ms = ET.SubElement(root, "ModelStructure")
 
     def unknown(element: str, name: str, with_dependencies: bool = True) -> None:
@@ -205,8 +271,9 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
     for name in derivatives:
         unknown("ContinuousStateDerivative", name)
     # Every output and derivative is calculated, as are the states (q, qd, from q0, qd0).
-    for name in sorted({*outputs, *derivatives, *(variables[vr[d]].derivative_of for d in derivatives)},
-                       key=vr.__getitem__):
+    for name in sorted(
+        {*outputs, *derivatives, *(variables[vr[d]].derivative_of for d in derivatives)}, key=vr.__getitem__
+    ):
         unknown("InitialUnknown", name, with_dependencies=False)
     for k in range(len(indicators)):
         ET.SubElement(ms, "EventIndicator", valueReference=str(vr_time + 1 + k))
@@ -220,7 +287,9 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
 def build_description(spec: FmuSpec) -> str:
     """sources/buildDescription.xml: the same source list, for importers that read it."""
     files = "".join(f'      <SourceFile name="{f}"/>\n' for f in spec.sources if f.endswith(".c"))
-    return ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
-            f'  <BuildConfiguration modelIdentifier="{spec.model_identifier}">\n'
-            '    <SourceFileSet language="C99">\n' + files + "    </SourceFileSet>\n"
-            "  </BuildConfiguration>\n</fmiBuildDescription>\n")
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
+        f'  <BuildConfiguration modelIdentifier="{spec.model_identifier}">\n'
+        '    <SourceFileSet language="C99">\n' + files + "    </SourceFileSet>\n"
+        "  </BuildConfiguration>\n</fmiBuildDescription>\n"
+    )

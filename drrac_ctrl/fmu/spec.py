@@ -1,4 +1,5 @@
 """What one FMU is made of: a robot and a kind, its model identifier, interface and C sources."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,10 +20,25 @@ FMI_VERSIONS: tuple[int, ...] = (2, 3)
 # Sources of each FMU inside its sources/ folder, besides its FMI layer fmiN/fmiN_<kind>.c; the generated
 # files are added to these.
 _SOURCES = {
-    "controller": ["core/linalg.c", "core/kinematics.c", "core/dynamics.c", "core/joint.c", "core/control.c",
-                   "model/model.c", "model/instance.c", "model/controller.c"],
-    "plant": ["core/linalg.c", "core/kinematics.c", "core/dynamics.c", "core/plant.c",
-              "model/model.c", "model/instance.c", "model/plant.c"],
+    "controller": [
+        "core/linalg.c",
+        "core/kinematics.c",
+        "core/dynamics.c",
+        "core/joint.c",
+        "core/control.c",
+        "model/model.c",
+        "model/instance.c",
+        "model/controller.c",
+    ],
+    "plant": [
+        "core/linalg.c",
+        "core/kinematics.c",
+        "core/dynamics.c",
+        "core/plant.c",
+        "model/model.c",
+        "model/instance.c",
+        "model/plant.c",
+    ],
 }
 GENERATED_C = ["core/robot_data.c", "fmu_vars.c"]
 # The files that include no per-robot generated header (the robot's sizes and data, the variable table): compiled

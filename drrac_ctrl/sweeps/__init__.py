@@ -6,6 +6,7 @@
 - :mod:`.report`: the summary per scheme and the plots
 - ``*.toml``: the shipped sweeps (``drrac sweep NAME``)
 """
+
 from .spec import Run, Sweep, SweepError, load_sweep, parse_sweep, sweep_names
 
 __all__ = ["Run", "Sweep", "SweepError", "load_sweep", "parse_sweep", "sweep_names"]

@@ -1,4 +1,5 @@
 """``drrac sweep``: run a sweep, then print its summary per scheme and write the table, summary and plots."""
+
 from __future__ import annotations
 
 import sys
@@ -12,17 +13,27 @@ from .report import plot_sweep, summary_tables
 from .spec import load_sweep
 
 
-def sweep_command(spec: str, *, workers: int | None, scheduler: str | None, out: Path | None, resume: bool,
-                  progress: bool, fmi: int = 2) -> int:
+def sweep_command(
+    spec: str,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    out: Path | None,
+    resume: bool,
+    progress: bool,
+    fmi: int = 2,
+) -> int:
     sweep = load_sweep(spec)
     out = out if out is not None else Path("results") / sweep.name
     _check_output(out, "--out", folder=True)
     try:
-        outcome = run_sweep(sweep, out, workers=workers, scheduler=scheduler, resume=resume, progress=progress,
-                            fmi=fmi)
+        outcome = run_sweep(sweep, out, workers=workers, scheduler=scheduler, resume=resume, progress=progress, fmi=fmi)
     except SweepInterrupted as e:
-        print(f"drrac: interrupted: {e}; they are in {out / 'results.csv'} and {out / 'results.parquet'}; "
-              f"`drrac sweep {spec} --out {out} --resume` goes on", file=sys.stderr)
+        print(
+            f"drrac: interrupted: {e}; they are in {out / 'results.csv'} and {out / 'results.parquet'}; "
+            f"`drrac sweep {spec} --out {out} --resume` goes on",
+            file=sys.stderr,
+        )
         return EXIT_INTERRUPTED
     rows = outcome.rows
     print(textwrap.fill(f"{sweep.name}: {sweep.description}" if sweep.description else sweep.name, WIDTH))
@@ -32,7 +43,9 @@ def sweep_command(spec: str, *, workers: int | None, scheduler: str | None, out:
         print(f"wrote {path}")
     print(f"wrote {out / 'results.parquet'}, {out / 'results.csv'}, {out / 'summary.md'}")
     if outcome.errors:
-        print(f"drrac: {outcome.errors} of {len(rows)} runs raised an error; column error of the table says why",
-              file=sys.stderr)
+        print(
+            f"drrac: {outcome.errors} of {len(rows)} runs raised an error; column error of the table says why",
+            file=sys.stderr,
+        )
         return EXIT_RUN_ERRORS
     return EXIT_OK

@@ -11,6 +11,7 @@ reschedules it, up to its ``allowed-failures``; ``retries`` covers a task that r
 raises comes back as a row with its error. Rows are appended to DIR/results.csv as runs finish, so an
 interruption loses only the runs in flight and ``resume`` goes on from the table.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -18,18 +19,28 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from distributed import WorkerPlugin
 
 from ..components import FMUPool
 from ..scenario import fmu_paths
 from .spec import Run, Sweep, SweepError
-from .table import Column, ResultsCSV, columns, error_text, excess, params_row, run_metrics, target_columns, \
-    write_parquet
+from .table import (
+    Column,
+    ResultsCSV,
+    columns,
+    error_text,
+    excess,
+    params_row,
+    run_metrics,
+    target_columns,
+    write_parquet,
+)
 
 RETRIES = 2  # reruns of a task that raised outside the run (run_metrics turns a failing run into a row)
 
@@ -88,10 +99,16 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     from distributed import LocalCluster
 
     # The workers' statistical profiler samples the running task's stack every 10 ms: 6-10 % of a run's time.
-    with dask.config.set({"distributed.worker.profile.enabled": False}), \
-            LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                         host="127.0.0.1", dashboard_address=":0",  # a free port: no clash with another cluster
-                         ) as cluster:
+    with (
+        dask.config.set({"distributed.worker.profile.enabled": False}),
+        LocalCluster(
+            n_workers=workers or default_workers(),
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",  # a free port: no clash with another cluster
+        ) as cluster,
+    ):
         yield cluster
 
 
@@ -109,8 +126,11 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
 
 def _duration(seconds: float) -> str:
     s = int(round(seconds))
-    return f"{s // 3600} h {s % 3600 // 60:02d} min" if s >= 3600 else (f"{s // 60} min {s % 60:02d} s" if s >= 60
-                                                                           else f"{s} s")
+    return (
+        f"{s // 3600} h {s % 3600 // 60:02d} min"
+        if s >= 3600
+        else (f"{s // 60} min {s % 60:02d} s" if s >= 60 else f"{s} s")
+    )
 
 
 class Progress:
@@ -164,9 +184,17 @@ class SweepOutcome:
         return sum(1 for r in self.rows if r.get("error"))
 
 
-def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, progress: bool = True, fmi: int = 2,
-              log: Callable[[str], None] | None = None) -> SweepOutcome:
+def run_sweep(
+    sweep: Sweep,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    fmi: int = 2,
+    log: Callable[[str], None] | None = None,
+) -> SweepOutcome:
     """Run every run of ``sweep`` not yet in ``out``/results.csv (with ``resume``; without it the folder must
     hold no results), on a local cluster of ``workers`` processes (default: one per core) or on the cluster
     whose scheduler is at ``scheduler`` (tcp://HOST:PORT), with the FMUs of FMI version ``fmi``. Writes
@@ -184,22 +212,30 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
     rows: list[dict[str, Any]] = []
     if table.path.exists() and table.path.stat().st_size:
         if not resume:
-            raise SweepError(f"{out} holds the results of a sweep already: --resume goes on with it; or choose another "
-                             "--out")
+            raise SweepError(
+                f"{out} holds the results of a sweep already: --resume goes on with it; or choose another --out"
+            )
         rows = table.read()
         ids = {run.run_id for run in runs}
         foreign = sum(1 for r in rows if r["run_id"] not in ids)
         if foreign:
-            raise SweepError(f"{table.path} holds {foreign} runs this sweep does not make (the sweep file or its "
-                             "scenario changed?): use another --out, or remove those rows")
+            raise SweepError(
+                f"{table.path} holds {foreign} runs this sweep does not make (the sweep file or its "
+                "scenario changed?): use another --out, or remove those rows"
+            )
     done = {r["run_id"] for r in rows}
     todo = [run for run in runs if run.run_id not in done]
     resumed = len(rows)
-    where = f"the cluster at {scheduler}" if scheduler else f"a local cluster of {workers or default_workers()} " \
-                                                            "worker processes"
+    where = (
+        f"the cluster at {scheduler}"
+        if scheduler
+        else f"a local cluster of {workers or default_workers()} worker processes"
+    )
     points = math.prod(len(values) for values in sweep.grid.values())
-    say(f"{sweep.name}: {len(runs)} runs ({sweep.samples} sample(s) x {points} grid point(s) x {len(sweep.schemes)} "
-        f"scheme(s)); {resumed} in {table.path} already; {len(todo)} to run on {where}")
+    say(
+        f"{sweep.name}: {len(runs)} runs ({sweep.samples} sample(s) x {points} grid point(s) x {len(sweep.schemes)} "
+        f"scheme(s)); {resumed} in {table.path} already; {len(todo)} to run on {where}"
+    )
     targets: dict[int, dict[str, Any]] = {}
     for run in todo:
         if id(run.scenario) not in targets:
@@ -226,8 +262,17 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int | None = None, sche
     return SweepOutcome(rows, cols, out, resumed, len(rows) - resumed)
 
 
-def _run(todo: list[Run], targets: dict[int, dict[str, Any]], sweep: Sweep, scheduler: str | None,
-         workers: int | None, fmi: int, table: ResultsCSV, rows: list[dict[str, Any]], bar: Progress) -> None:
+def _run(
+    todo: list[Run],
+    targets: dict[int, dict[str, Any]],
+    sweep: Sweep,
+    scheduler: str | None,
+    workers: int | None,
+    fmi: int,
+    table: ResultsCSV,
+    rows: list[dict[str, Any]],
+    bar: Progress,
+) -> None:
     from distributed import as_completed
 
     shipment = FMUShipment(fmu_paths(sweep.robot, fmi=fmi))
@@ -236,8 +281,14 @@ def _run(todo: list[Run], targets: dict[int, dict[str, Any]], sweep: Sweep, sche
         futures = {}
         try:
             for run in todo:
-                future = client.submit(_run_on_worker, shipment.name, run, key=f"drrac-run-{run.index}-{run.run_id}",
-                                       retries=RETRIES, pure=False)
+                future = client.submit(
+                    _run_on_worker,
+                    shipment.name,
+                    run,
+                    key=f"drrac-run-{run.index}-{run.run_id}",
+                    retries=RETRIES,
+                    pure=False,
+                )
                 futures[future] = run
             for future in as_completed(futures):
                 run = futures.pop(future)

@@ -1,6 +1,7 @@
 """What a sweep shows: per scheme the median and the 10th and 90th percentiles of each metric, for all runs
 and for each target region; and plots of the distributions and of the final error against the target's
 distance from the workspace boundary."""
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,13 @@ def _groups(rows: list[dict[str, Any]]) -> list[tuple[str, list[dict[str, Any]]]
     regions = [g for g in _REGIONS if any(r.get("target_region") == g for r in rows)]
     groups = [("all runs", rows)]
     if len(regions) > 1:
-        groups += [(f"targets {g} the workspace" if g != "on" else "targets on its boundary",
-                    [r for r in rows if r.get("target_region") == g]) for g in regions]
+        groups += [
+            (
+                f"targets {g} the workspace" if g != "on" else "targets on its boundary",
+                [r for r in rows if r.get("target_region") == g],
+            )
+            for g in regions
+        ]
     return groups
 
 
@@ -52,10 +58,12 @@ def summary_tables(rows: list[dict[str, Any]], schemes: tuple[str, ...], markdow
     for title, group in _groups(rows):
         by = {s: [r for r in group if r["scheme"] == s] for s in schemes}
         ok = {s: [r for r in by[s] if not r.get("error")] for s in schemes}
-        lines = [("runs", [str(len(by[s])) for s in schemes]),
-                 ("stopped early (diverged)", [str(sum(bool(r.get("stopped")) for r in ok[s])) for s in schemes]),
-                 ("raised an error", [str(len(by[s]) - len(ok[s])) for s in schemes]),
-                 ("within 1 cm at the end", [str(sum(r.get("t_1cm") is not None for r in ok[s])) for s in schemes])]
+        lines = [
+            ("runs", [str(len(by[s])) for s in schemes]),
+            ("stopped early (diverged)", [str(sum(bool(r.get("stopped")) for r in ok[s])) for s in schemes]),
+            ("raised an error", [str(len(by[s]) - len(ok[s])) for s in schemes]),
+            ("within 1 cm at the end", [str(sum(r.get("t_1cm") is not None for r in ok[s])) for s in schemes]),
+        ]
         for key, label, scale in METRICS:
             cells = [_stat(_finite(ok[s], key, scale)) for s in schemes]
             if any(c != "-" for c in cells):
@@ -69,11 +77,15 @@ def summary_tables(rows: list[dict[str, Any]], schemes: tuple[str, ...], markdow
             widths = [max(len(header[0]), *(len(label) for label, _ in lines))]
             widths += [max(len(header[i + 1]), *(len(cells[i]) for _, cells in lines)) for i in range(len(schemes))]
             out.append("  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip())
-            out += ["  ".join([label.ljust(widths[0])] + [c.ljust(w) for c, w in zip(cells, widths[1:])]).rstrip()
-                    for label, cells in lines]
+            out += [
+                "  ".join([label.ljust(widths[0])] + [c.ljust(w) for c, w in zip(cells, widths[1:])]).rstrip()
+                for label, cells in lines
+            ]
         out.append("")
-    note = ("Cells: median [10th, 90th percentile] over the runs of the scheme that have the figure; the least "
-            "possible final error is the target's distance beyond the workspace boundary (0 for a reachable one).")
+    note = (
+        "Cells: median [10th, 90th percentile] over the runs of the scheme that have the figure; the least "
+        "possible final error is the target's distance beyond the workspace boundary (0 for a reachable one)."
+    )
     return "\n".join(out + ([note] if markdown else textwrap.wrap(note, 100)))
 
 
@@ -93,12 +105,18 @@ def plot_sweep(rows: list[dict[str, Any]], schemes: tuple[str, ...], out: Path, 
     for s in schemes:
         if errors[s].size:
             ax_e.hist(np.maximum(errors[s], floor), bins=bins, histtype="step", lw=1.6, color=color[s], label=s)
-    ax_e.set(xscale="log", xlabel="final position error [m]", ylabel="runs",
-             title="final position error (below 1e-12 m drawn at 1e-12)")
+    ax_e.set(
+        xscale="log",
+        xlabel="final position error [m]",
+        ylabel="runs",
+        title="final position error (below 1e-12 m drawn at 1e-12)",
+    )
     ax_e.legend()
     passes = {s: _finite([r for r in ok if r["scheme"] == s], "passes") for s in schemes}
-    labels = [str(e) if e + 1 == f else (f"{e}-{f - 1}" if f < math.inf else f"{e}+")
-              for e, f in zip(_PASS_BINS[:-1], _PASS_BINS[1:])]
+    labels = [
+        str(e) if e + 1 == f else (f"{e}-{f - 1}" if f < math.inf else f"{e}+")
+        for e, f in zip(_PASS_BINS[:-1], _PASS_BINS[1:])
+    ]
     width = 0.8 / len(schemes)
     for i, s in enumerate(schemes):
         counts, _ = np.histogram(passes[s], bins=_PASS_BINS)
@@ -112,16 +130,30 @@ def plot_sweep(rows: list[dict[str, Any]], schemes: tuple[str, ...], out: Path, 
     plt.close(fig)
     if not any(r.get("target_distance") is not None for r in ok):
         return written
-    fig, axes = plt.subplots(1, len(schemes), figsize=(4.2 * len(schemes), 4.2), sharex=True, sharey=True,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        1,
+        len(schemes),
+        figsize=(4.2 * len(schemes), 4.2),
+        sharex=True,
+        sharey=True,
+        layout="constrained",
+        squeeze=False,
+    )
     d_all = _finite(ok, "target_distance")
     line = np.linspace(min(d_all.min(), 0.0), d_all.max(), 200)
     for ax, s in zip(axes[0], schemes):
         mine = [r for r in ok if r["scheme"] == s and r.get("target_distance") is not None]
         for stopped, marker, label in ((False, "o", "ran to the end"), (True, "x", "stopped early (diverged)")):
             pts = [r for r in mine if bool(r.get("stopped")) == stopped]
-            ax.scatter([r["target_distance"] for r in pts], [max(r["final_pos_err"], floor) for r in pts], s=12,
-                       marker=marker, color=color[s], alpha=0.6, label=label)
+            ax.scatter(
+                [r["target_distance"] for r in pts],
+                [max(r["final_pos_err"], floor) for r in pts],
+                s=12,
+                marker=marker,
+                color=color[s],
+                alpha=0.6,
+                label=label,
+            )
         ax.plot(line, np.maximum(line, floor), color="k", lw=1, ls="--", label="least possible: max(d, 0)")
         ax.axvline(0.0, color="0.5", lw=0.8, ls=":")
         ax.set(yscale="log", xlabel="target's distance d beyond the workspace boundary [m]", title=s)

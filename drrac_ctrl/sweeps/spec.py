@@ -39,6 +39,7 @@ optionally on some ``surfaces`` only ("outer", "inner"; the PUMA's also "cylinde
 and PUMA-type arms have exact models; any other arm needs ``reach = R`` (m), the ball of that radius about
 the base (``centre``), which is its workspace only as far as R is its reach.
 """
+
 from __future__ import annotations
 
 import copy
@@ -70,8 +71,12 @@ else:  # pragma: no cover
 _TOP_KEYS = {"name", "description", "scenario", "schemes", "samples", "seed", "set", "grid", "random"}
 _SCENARIO_TOP = {"stop_time", "singular_threshold", "max_joint_speed"}
 _SCENARIO_TABLES = {"controller", "plant", "start", "setpoint"}
-_EXCLUSIVE = {"start.q_deg": "start.position", "start.position": "start.q_deg",
-              "setpoint.target": "setpoint.target_q_deg", "setpoint.target_q_deg": "setpoint.target"}
+_EXCLUSIVE = {
+    "start.q_deg": "start.position",
+    "start.position": "start.q_deg",
+    "setpoint.target": "setpoint.target_q_deg",
+    "setpoint.target_q_deg": "setpoint.target",
+}
 _POSITIONS = ("setpoint.target", "start.position")  # the keys a region draw may give
 DISTRIBUTIONS: tuple[str, ...] = ("uniform", "log_uniform", "choice", "region")
 _REGION_OPTIONS = {"region", "margin", "depth", "surfaces", "reach", "centre"}
@@ -100,8 +105,9 @@ class Draw:
             regions = o["region"]
             region = regions[sample % len(regions)]
             surfaces = tuple(o["surfaces"]) if "surfaces" in o else None
-            p = self.space.sample(region, rng, margin=o.get("margin", 0.0), depth=o.get("depth", 0.5),
-                                  surfaces=surfaces)
+            p = self.space.sample(
+                region, rng, margin=o.get("margin", 0.0), depth=o.get("depth", 0.5), surfaces=surfaces
+            )
             return [float(v) for v in p]
         bounds = np.array(o[self.kind], dtype=float)
         lo, hi = (bounds[..., 0], bounds[..., 1])
@@ -163,8 +169,10 @@ class Sweep:
         runs = []
         grid = [dict(zip(self.grid, values)) for values in itertools.product(*self.grid.values())]
         for sample in range(self.samples):
-            draws = {key: d.value(np.random.default_rng([self.seed, sample, zlib.crc32(key.encode())]), sample)
-                     for key, d in self.draws.items()}
+            draws = {
+                key: d.value(np.random.default_rng([self.seed, sample, zlib.crc32(key.encode())]), sample)
+                for key, d in self.draws.items()
+            }
             for point in grid:
                 params = {**point, **draws}
                 data = _apply(self.base, {**self.fixed, **params})
@@ -212,8 +220,10 @@ def _check_key(key: str, where: str) -> None:
     table, dot, name = key.partition(".")
     ok = (not dot and key in _SCENARIO_TOP) or (dot and table in _SCENARIO_TABLES and name and "." not in name)
     if not ok:
-        raise SweepError(f"{where} {key}: not a key of the base scenario; use stop_time, singular_threshold, "
-                         f"max_joint_speed or TABLE.KEY with TABLE one of {sorted(_SCENARIO_TABLES)}")
+        raise SweepError(
+            f"{where} {key}: not a key of the base scenario; use stop_time, singular_threshold, "
+            f"max_joint_speed or TABLE.KEY with TABLE one of {sorted(_SCENARIO_TABLES)}"
+        )
 
 
 def _check_value(sweep_base: dict, base_source: str, key: str, value: Any, where: str) -> None:
@@ -226,25 +236,40 @@ def _check_value(sweep_base: dict, base_source: str, key: str, value: Any, where
 
 def _vector_size(key: str, robot: Robot) -> int | None:
     """Elements of a vector-valued scenario key (None: a number)."""
-    return {"start.q_deg": robot.n, "setpoint.target_q_deg": robot.n, "start.wrist_deg": 3,
-            "start.position": position_size(robot), "setpoint.target": position_size(robot)}.get(key)
+    return {
+        "start.q_deg": robot.n,
+        "setpoint.target_q_deg": robot.n,
+        "start.wrist_deg": 3,
+        "start.position": position_size(robot),
+        "setpoint.target": position_size(robot),
+    }.get(key)
 
 
 def _bounds(key: str, value: Any, size: int | None, where: str) -> None:
     def pair(b) -> bool:
-        return (isinstance(b, list) and len(b) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                             and math.isfinite(x) for x in b) and b[0] <= b[1])
+        return (
+            isinstance(b, list)
+            and len(b) == 2
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in b)
+            and b[0] <= b[1]
+        )
+
     per_element = size is not None and isinstance(value, list) and len(value) == size and all(pair(b) for b in value)
     if not (pair(value) or per_element):
-        raise SweepError(f"{where} {key}: needs [low, high] (low <= high)"
-                         + (f" or {size} such pairs, one per element" if size else "") + f", got {value!r}")
+        raise SweepError(
+            f"{where} {key}: needs [low, high] (low <= high)"
+            + (f" or {size} such pairs, one per element" if size else "")
+            + f", got {value!r}"
+        )
 
 
 def _draw(key: str, spec: Any, robot: Robot, where: str) -> Draw:
     kinds = [k for k in DISTRIBUTIONS if isinstance(spec, dict) and k in spec]
     if len(kinds) != 1:
-        raise SweepError(f"{where} {key}: needs a table with one of {', '.join(DISTRIBUTIONS)}, e.g. "
-                         f"{{uniform = [0.0, 1.0]}}, got {spec!r}")
+        raise SweepError(
+            f"{where} {key}: needs a table with one of {', '.join(DISTRIBUTIONS)}, e.g. "
+            f"{{uniform = [0.0, 1.0]}}, got {spec!r}"
+        )
     kind = kinds[0]
     size = _vector_size(key, robot)
     if kind == "region":
@@ -255,17 +280,23 @@ def _draw(key: str, spec: Any, robot: Robot, where: str) -> Draw:
             raise SweepError(f"{where} {key}: region draws a position: only for {' and '.join(_POSITIONS)}")
         regions = spec["region"] if isinstance(spec["region"], list) else [spec["region"]]
         if not regions or any(r not in REGIONS for r in regions):
-            raise SweepError(f"{where} {key}: region must be one of {REGIONS} or a list of them, got {spec['region']!r}")
+            raise SweepError(
+                f"{where} {key}: region must be one of {REGIONS} or a list of them, got {spec['region']!r}"
+            )
         for option in ("margin", "depth", "reach"):
             v = spec.get(option)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0
-                                  or not math.isfinite(v)):
+            if v is not None and (
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0 or not math.isfinite(v)
+            ):
                 raise SweepError(f"{where} {key}: {option} must be a number >= 0 (m), got {v!r}")
         if spec.get("depth", 0.5) < spec.get("margin", 0.0):
             raise SweepError(f"{where} {key}: depth must be at least margin, got {spec.get('depth', 0.5)!r}")
         centre = spec.get("centre")
-        if centre is not None and not (isinstance(centre, list) and len(centre) == position_size(robot) and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in centre)):
+        if centre is not None and not (
+            isinstance(centre, list)
+            and len(centre) == position_size(robot)
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in centre)
+        ):
             raise SweepError(f"{where} {key}: centre needs {position_size(robot)} numbers (m), got {centre!r}")
         if centre is not None and "reach" not in spec:
             raise SweepError(f"{where} {key}: centre is the centre of the ball of radius reach: give reach too")
@@ -274,10 +305,12 @@ def _draw(key: str, spec: Any, robot: Robot, where: str) -> Draw:
         except ValueError as e:
             raise SweepError(f"{where} {key}: {e} (option reach)") from None
         surfaces = spec.get("surfaces")
-        if surfaces is not None and not (isinstance(surfaces, list) and surfaces
-                                         and all(s in space.surfaces for s in surfaces)):
-            raise SweepError(f"{where} {key}: surfaces must be a list of {list(space.surfaces)} ({space.kind}), "
-                             f"got {surfaces!r}")
+        if surfaces is not None and not (
+            isinstance(surfaces, list) and surfaces and all(s in space.surfaces for s in surfaces)
+        ):
+            raise SweepError(
+                f"{where} {key}: surfaces must be a list of {list(space.surfaces)} ({space.kind}), got {surfaces!r}"
+            )
         return Draw(key, kind, {**spec, "region": regions}, size, space)
     if len(spec) != 1:
         raise SweepError(f"{where} {key}: {kind} takes no options, got {sorted(set(spec) - {kind})}")
@@ -308,8 +341,9 @@ def parse_sweep(data: dict, source: str = "<dict>", folder: Path | None = None) 
     except ScenarioError as e:
         raise SweepError(f"{source}: scenario = {data['scenario']!r}: {e}") from None
     schemes = data.get("schemes", list(SCHEMES))
-    if not (isinstance(schemes, list) and schemes and all(isinstance(s, str) and s.upper() in SCHEMES
-                                                          for s in schemes)):
+    if not (
+        isinstance(schemes, list) and schemes and all(isinstance(s, str) and s.upper() in SCHEMES for s in schemes)
+    ):
         raise SweepError(f"{source}: schemes must be a non-empty list of {', '.join(SCHEMES)}, got {schemes!r}")
     numbers = {}
     for key, default, low in (("samples", 1, 1), ("seed", 0, 0)):
@@ -352,15 +386,27 @@ def parse_sweep(data: dict, source: str = "<dict>", folder: Path | None = None) 
     for key, d in draws.items():
         _check_value(with_fixed, base_source, key, d.value(np.random.default_rng(0), 0), f"{source}: [random]")
     name = data.get("name", Path(source).stem)
-    return Sweep(name=str(name), description=str(data.get("description", "")).strip(), source=source,
-                 base=base, base_source=base_source, schemes=tuple(s.upper() for s in schemes),
-                 samples=numbers["samples"], seed=numbers["seed"], fixed=fixed, grid=grid, draws=draws, robot=robot)
+    return Sweep(
+        name=str(name),
+        description=str(data.get("description", "")).strip(),
+        source=source,
+        base=base,
+        base_source=base_source,
+        schemes=tuple(s.upper() for s in schemes),
+        samples=numbers["samples"],
+        seed=numbers["seed"],
+        fixed=fixed,
+        grid=grid,
+        draws=draws,
+        robot=robot,
+    )
 
 
 def sweep_names() -> list[str]:
     """The sweep files shipped with the package."""
-    return sorted(p.name[:-5] for p in resources.files("drrac_ctrl").joinpath("sweeps").iterdir()
-                  if p.name.endswith(".toml"))
+    return sorted(
+        p.name[:-5] for p in resources.files("drrac_ctrl").joinpath("sweeps").iterdir() if p.name.endswith(".toml")
+    )
 
 
 def load_sweep(name_or_path: str | Path) -> Sweep:
@@ -373,7 +419,9 @@ def load_sweep(name_or_path: str | Path) -> Sweep:
     else:
         entry = resources.files("drrac_ctrl").joinpath("sweeps", f"{name_or_path}.toml")
         if not entry.is_file():
-            raise SweepError(f"no sweep {str(name_or_path)!r} (sweeps: {', '.join(sweep_names())}, or give a .toml path)")
+            raise SweepError(
+                f"no sweep {str(name_or_path)!r} (sweeps: {', '.join(sweep_names())}, or give a .toml path)"
+            )
         text, source, folder = entry.read_text(), f"{name_or_path}.toml", None
     try:
         data = tomllib.loads(text)

@@ -10,12 +10,14 @@ Columns, in order: ``run`` (position in the sweep), ``run_id`` (hash of the run'
   ``pos_err_excess`` (the final error beyond the least possible one, max(target_distance, 0)),
   ``final_ori_err`` (pose tasks), ``t_1cm``, ``max_final_speed`` and per joint ``final_speed[j]``,
   ``travel[j]`` (path length, self-motion) and ``net[j]`` [rad, rad/s, s, m];
-* ``wall_time`` and ``cpu_time`` [s] (of the worker process) and ``worker`` (host:pid) of the run, ``warning`` (what the run warned, e.g. gains too
-  high for Ts), ``error`` (empty unless the run raised: then the metrics are empty and this says why).
+* ``wall_time`` and ``cpu_time`` [s] (of the worker process) and ``worker`` (host:pid) of the run, ``warning``
+  (what the run warned, e.g. gains too high for Ts), ``error`` (empty unless the run raised: then the metrics are
+  empty and this says why).
 
 Empty cells (CSV) and nulls (Parquet) stand for "none": never reached, not a pose task, not measured.
 The CSV is the journal of a sweep: each row is one line, appended and flushed when its run ends.
 """
+
 from __future__ import annotations
 
 import csv
@@ -24,9 +26,10 @@ import os
 import socket
 import time
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -60,8 +63,10 @@ def param_columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
         values = [run.params[key] for run in runs]
         if any(isinstance(v, list) for v in values):
             size = max(len(v) for v in values if isinstance(v, list))
-            cols += [Column(f"{key}[{i + 1}]", _kind([v[i] for v in values if isinstance(v, list) and len(v) > i]))
-                     for i in range(size)]
+            cols += [
+                Column(f"{key}[{i + 1}]", _kind([v[i] for v in values if isinstance(v, list) and len(v) > i]))
+                for i in range(size)
+            ]
         else:
             cols.append(Column(key, _kind(values)))
     return cols
@@ -81,13 +86,28 @@ def columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
     """Every column of the sweep's table (module docstring)."""
     n = sweep.robot.n
     head = [Column("run", INT), Column("run_id", STR), Column("scheme", STR), Column("sample", INT)]
-    metrics = [Column("target_distance", FLOAT), Column("target_region", STR), Column("t_end", FLOAT),
-               Column("stopped", BOOL), Column("stop_reason", STR), Column("t_singular", FLOAT), Column("passes", INT),
-               Column("final_pos_err", FLOAT), Column("pos_err_excess", FLOAT), Column("final_ori_err", FLOAT),
-               Column("t_1cm", FLOAT), Column("max_final_speed", FLOAT)]
+    metrics = [
+        Column("target_distance", FLOAT),
+        Column("target_region", STR),
+        Column("t_end", FLOAT),
+        Column("stopped", BOOL),
+        Column("stop_reason", STR),
+        Column("t_singular", FLOAT),
+        Column("passes", INT),
+        Column("final_pos_err", FLOAT),
+        Column("pos_err_excess", FLOAT),
+        Column("final_ori_err", FLOAT),
+        Column("t_1cm", FLOAT),
+        Column("max_final_speed", FLOAT),
+    ]
     metrics += [Column(f"{what}[{j + 1}]", FLOAT) for what in ("final_speed", "travel", "net") for j in range(n)]
-    tail = [Column("wall_time", FLOAT), Column("cpu_time", FLOAT), Column("worker", STR), Column("warning", STR),
-            Column("error", STR)]
+    tail = [
+        Column("wall_time", FLOAT),
+        Column("cpu_time", FLOAT),
+        Column("worker", STR),
+        Column("warning", STR),
+        Column("error", STR),
+    ]
     return head + param_columns(sweep, runs) + metrics + tail
 
 
@@ -109,17 +129,28 @@ def run_metrics(scenario: Scenario, scheme: str, pool: FMUPool | None = None) ->
         warnings.simplefilter("always")
         try:
             s = run_scenario(scenario, scheme, fmu_pool=pool).summary()
-            out = {"t_end": s.t_end, "stopped": s.stopped is not None, "stop_reason": s.stopped,
-                   "t_singular": s.t_singular, "passes": s.passes, "final_pos_err": s.final_pos_err,
-                   "final_ori_err": s.final_ori_err, "t_1cm": s.t_1cm, "max_final_speed": float(np.max(s.final_speeds))}
+            out = {
+                "t_end": s.t_end,
+                "stopped": s.stopped is not None,
+                "stop_reason": s.stopped,
+                "t_singular": s.t_singular,
+                "passes": s.passes,
+                "final_pos_err": s.final_pos_err,
+                "final_ori_err": s.final_ori_err,
+                "t_1cm": s.t_1cm,
+                "max_final_speed": float(np.max(s.final_speeds)),
+            }
             for what, values in (("final_speed", s.final_speeds), ("travel", s.travel), ("net", s.net)):
                 out.update({f"{what}[{j + 1}]": float(v) for j, v in enumerate(values)})
         except Exception as e:  # a failed run is a row with its error
             out = {"error": error_text(e)}
     texts = dict.fromkeys(_one_line(w.message) for w in caught)
-    out.update(wall_time=time.perf_counter() - t0, cpu_time=time.process_time() - cpu0,
-               worker=f"{socket.gethostname()}:{os.getpid()}",
-               warning=" ; ".join(texts) or None)
+    out.update(
+        wall_time=time.perf_counter() - t0,
+        cpu_time=time.process_time() - cpu0,
+        worker=f"{socket.gethostname()}:{os.getpid()}",
+        warning=" ; ".join(texts) or None,
+    )
     return out
 
 
@@ -182,7 +213,7 @@ class ResultsCSV:
         """The rows in the file; a last line cut short (the writer was killed) is dropped from the file."""
         data = self.path.read_bytes()
         if data and not data.endswith(b"\n"):
-            data = data[:data.rfind(b"\n") + 1]
+            data = data[: data.rfind(b"\n") + 1]
             with self.path.open("r+b") as f:
                 f.truncate(len(data))
         reader = csv.reader(io.StringIO(data.decode()))
@@ -191,13 +222,17 @@ class ResultsCSV:
             return []
         if header != self.names:
             missing, extra = sorted(set(self.names) - set(header)), sorted(set(header) - set(self.names))
-            raise ValueError(f"{self.path} holds a sweep with other columns (the sweep file changed?): "
-                             f"missing {missing}, not made by this sweep {extra}; use another --out")
+            raise ValueError(
+                f"{self.path} holds a sweep with other columns (the sweep file changed?): "
+                f"missing {missing}, not made by this sweep {extra}; use another --out"
+            )
         rows = []
         for i, cells in enumerate(reader, start=2):
             if len(cells) != len(self.cols):
                 raise ValueError(f"{self.path}, line {i}: {len(cells)} cells, the header has {len(self.cols)}")
-            rows.append({c.name: _parse(v, c.kind, f"{self.path}, line {i}, {c.name}") for c, v in zip(self.cols, cells)})
+            rows.append(
+                {c.name: _parse(v, c.kind, f"{self.path}, line {i}, {c.name}") for c, v in zip(self.cols, cells)}
+            )
         return rows
 
     def append(self, row: dict[str, Any]) -> None:
