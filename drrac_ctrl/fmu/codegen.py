@@ -293,7 +293,7 @@ def vars_c_source(spec: FmuSpec, guid: str) -> tuple[str, str]:
     source = (
         head + "#include <math.h>\n#include <stddef.h>\n\n"
         f'#include "model/{spec.kind}.h"\n#include "fmu_vars.h"\n\n'
-        f'const drm_info DRM_INFO = {{"{spec.model_identifier}", "{guid}", DRM_NVARS, {int(spec.model_exchange)}}};\n\n'
+        f'const drm_info DRM_INFO = {{"{spec.model_identifier}", "{guid}", DRM_NVARS}};\n\n'
         "const drm_var DRM_VARS[DRM_NVARS] = {\n" + rows + "};\n"
     )
     return header, source
