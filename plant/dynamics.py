@@ -71,7 +71,11 @@ def _armature(robot: Robot) -> np.ndarray:
 
 
 def friction_torque(robot: Robot, qd: np.ndarray) -> np.ndarray:
-    """Link-side joint friction: viscous B G^2 q' + Coulomb |G| Tc[0] (q' > 0) or |G| Tc[1] (q' < 0)."""
+    """Link-side joint friction torques (n,) [N m]: viscous B G^2 q' + Coulomb |G| Tc[0] (q' > 0) or |G| Tc[1]
+    (q' < 0), none at q' = 0.
+
+    ``robot`` gives each joint's B, Tc and G; ``qd`` (n,) are the joint velocities [rad/s].
+    """
     qd = np.asarray(qd, dtype=float)
     viscous = np.array([link.viscous for link in robot.links])
     c_pos = np.array([link.coulomb[0] for link in robot.links])
@@ -89,7 +93,21 @@ def rnea(
     friction: bool = True,
     armature: bool = True,
 ) -> np.ndarray:
-    """Inverse dynamics tau = M(q) q'' + f(q, q') of eq. (3), by recursive Newton-Euler."""
+    """Inverse dynamics tau = M(q) q'' + f(q, q') of eq. (3), by recursive Newton-Euler: joint torques (n,) [N m].
+
+    Parameters
+    ----------
+    robot
+        The arm: its links, and its gravity vector in the base frame.
+    q, qd, qdd
+        Joint angles [rad], velocities [rad/s] and accelerations [rad/s^2], each (n,).
+    gravity
+        Include the gravity torque g(q), from the robot's gravity vector.
+    friction
+        Include the joint friction of :func:`friction_torque`.
+    armature
+        Include the motor inertia Jm G^2 q'' of each joint (the diagonal of M beyond the links').
+    """
     qd, qdd = np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float)
     tau = _newton_euler(robot, q, qd[None], qdd[None], _base_acceleration(robot, gravity)[None])[0]
     if armature:
@@ -100,7 +118,11 @@ def rnea(
 
 
 def mass_matrix(robot: Robot, q: np.ndarray, *, armature: bool = True) -> np.ndarray:
-    """Joint-space inertia M(q) (n, n) of eq. (3): column j is the torque for q'' = e_j at rest, no gravity."""
+    """Joint-space inertia M(q) (n, n) [kg m^2] of eq. (3): column j is the torque for q'' = e_j at rest, no gravity.
+
+    ``robot`` is the arm, ``q`` (n,) its joint angles [rad]; ``armature`` False leaves out the motor inertias
+    Jm G^2 on the diagonal (the links' inertia alone).
+    """
     n = robot.n
     M = _newton_euler(robot, q, np.zeros((n, n)), np.eye(n), np.zeros((n, 3))).T
     M = 0.5 * (M + M.T)  # exact up to rounding; symmetrise so Cholesky sees a symmetric matrix
@@ -110,12 +132,17 @@ def mass_matrix(robot: Robot, q: np.ndarray, *, armature: bool = True) -> np.nda
 
 
 def bias(robot: Robot, q: np.ndarray, qd: np.ndarray, *, gravity: bool = True, friction: bool = True) -> np.ndarray:
-    """f(q, q') of eq. (3): Coriolis/centrifugal + gravity + friction torques (rnea with q'' = 0)."""
+    """f(q, q') of eq. (3): Coriolis/centrifugal + gravity + friction torques (n,) [N m] (rnea with q'' = 0).
+
+    ``robot`` is the arm, ``q`` (n,) its joint angles [rad] and ``qd`` (n,) its joint velocities [rad/s];
+    ``gravity`` and ``friction`` False leave those terms out, as in :func:`rnea`.
+    """
     return rnea(robot, q, qd, np.zeros(robot.n), gravity=gravity, friction=friction, armature=False)
 
 
 def gravity_torque(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """g(q): the joint torque that holds the arm still against gravity (= dV/dq, V = potential energy)."""
+    """g(q) (n,) [N m]: the joint torque that holds ``robot`` still at joint angles ``q`` [rad] against its gravity
+    (= dV/dq, V = potential energy)."""
     n = robot.n
     return _newton_euler(robot, q, np.zeros((1, n)), np.zeros((1, n)), _base_acceleration(robot, True)[None])[0]
 
@@ -130,7 +157,18 @@ def forward_dynamics(
     friction: bool = True,
     armature: bool = True,
 ) -> np.ndarray:
-    """q'' = M(q)^-1 (tau - f(q, q')) from eq. (3), solved by Cholesky factorisation of M.
+    """Joint accelerations q'' = M(q)^-1 (tau - f(q, q')) (n,) [rad/s^2] from eq. (3), by Cholesky factorisation of M.
+
+    Parameters
+    ----------
+    robot
+        The arm: its links, and its gravity vector in the base frame.
+    q, qd
+        Joint angles [rad] and velocities [rad/s], each (n,).
+    tau
+        Joint torques applied [N m], (n,).
+    gravity, friction, armature
+        Include gravity, joint friction and the motor inertias in M and f, as in :func:`rnea`.
 
     Raises :class:`StateDiverged` for a state that is not finite, and ValueError when M(q) is not positive
     definite at a finite q (a robot description without mass or inertia where a joint needs it).
@@ -164,10 +202,11 @@ def forward_dynamics(
 
 
 def kinetic_energy(robot: Robot, q: np.ndarray, qd: np.ndarray) -> float:
-    """T = sum_i 1/2 m_i |v_ci|^2 + 1/2 w_i^T (R_i I_i R_i^T) w_i + 1/2 Jm_i G_i^2 q'_i^2 (= 1/2 q'^T M q').
+    """T = sum_i 1/2 m_i |v_ci|^2 + 1/2 w_i^T (R_i I_i R_i^T) w_i + 1/2 Jm_i G_i^2 q'_i^2 (= 1/2 q'^T M q') [J].
 
-    Independent of :func:`rnea`: each link's velocities are summed joint by joint, w_i = sum_{j<=i} z_j q'_j,
-    v_ci = sum_{j<=i} z_j × (c_i - o_j) q'_j.
+    The kinetic energy of ``robot`` at joint angles ``q`` [rad] and velocities ``qd`` [rad/s], each (n,), motors
+    included. Independent of :func:`rnea`: each link's velocities are summed joint by joint,
+    w_i = sum_{j<=i} z_j q'_j, v_ci = sum_{j<=i} z_j × (c_i - o_j) q'_j.
     """
     qd = np.asarray(qd, dtype=float)
     T = link_frames(robot, q)
@@ -183,7 +222,10 @@ def kinetic_energy(robot: Robot, q: np.ndarray, qd: np.ndarray) -> float:
 
 
 def potential_energy(robot: Robot, q: np.ndarray) -> float:
-    """V = -sum_i m_i gravity · c_i (zero at the base origin), c_i the centre of mass of link i."""
+    """V = -sum_i m_i gravity · c_i [J] (zero at the base origin), c_i the centre of mass of link i.
+
+    The potential energy of ``robot`` in its gravity at joint angles ``q`` (n,) [rad].
+    """
     T = link_frames(robot, q)
     return -sum(
         link.m * float(robot.gravity @ (T[i + 1, :3, 3] + T[i + 1, :3, :3] @ link.r))

@@ -85,14 +85,16 @@ def _puma_dims(robot: Robot) -> tuple[float, float, float, float, float]:
 
 
 def puma_wrist_centre(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Base-frame position of the wrist centre (origin of frame 4, = frames 5 and 6) for joint angles q."""
+    """Base-frame position (3,) [m] of the wrist centre (origin of frame 4, = frames 5 and 6) of the PUMA-type
+    ``robot`` at joint angles ``q`` [rad]; only q1..q3 matter. Raises ValueError for another geometry."""
     _check_puma(robot)
     q = np.asarray(q, dtype=float)
     return link_frames(robot, np.concatenate([q[:3], np.zeros(3)]))[4, :3, 3]
 
 
 def puma_branch(robot: Robot, q: np.ndarray) -> tuple[str, str]:
-    """The (arm, elbow) branch of joint angles q (see the module docstring for the definitions)."""
+    """The (arm, elbow) branch of the PUMA-type ``robot`` at joint angles ``q`` [rad], from q1..q3 (see the module
+    docstring for the definitions). Raises ValueError for another geometry."""
     _, a2, a3, _, d4 = _puma_dims(robot)
     q1, q2, q3 = (float(v) for v in np.asarray(q, dtype=float)[:3])
     r = a2 * math.cos(q2) + a3 * math.cos(q2 + q3) - d4 * math.sin(q2 + q3)
@@ -103,10 +105,12 @@ def puma_branch(robot: Robot, q: np.ndarray) -> tuple[str, str]:
 
 
 def puma_ik(robot: Robot, p: np.ndarray, arm: str = "righty", elbow: str = "up") -> np.ndarray:
-    """Joint angles (q1, q2, q3), each in (-pi, pi], that put the wrist centre at p, on the given branch.
+    """Joint angles (q1, q2, q3) [rad], each in (-pi, pi], that put the wrist centre at ``p`` on the given branch.
 
-    Raises ValueError if p lies inside the cylinder of radius d3 about the base z-axis or outside the
-    shell |a2 - L3| <= distance from the shoulder <= a2 + L3 in the arm plane.
+    ``robot`` is a PUMA-type arm, ``p`` a base-frame point (3,) [m]; ``arm`` ("righty", "lefty") and ``elbow``
+    ("up", "down") name the branch (module docstring). Raises ValueError for another geometry, and if p lies
+    inside the cylinder of radius d3 about the base z-axis or outside the shell
+    |a2 - L3| <= distance from the shoulder <= a2 + L3 in the arm plane.
     """
     if arm not in ARMS or elbow not in ELBOWS:
         raise ValueError(f"arm must be one of {ARMS} and elbow one of {ELBOWS}, got {arm!r}, {elbow!r}")
@@ -140,7 +144,8 @@ def puma_ik(robot: Robot, p: np.ndarray, arm: str = "righty", elbow: str = "up")
 def puma_wrist_angles(
     robot: Robot, q123: np.ndarray, R_desired: np.ndarray, flip: bool = False
 ) -> tuple[float, float, float]:
-    """Wrist angles (q4, q5, q6) that give frame 6 the base-frame orientation R_desired, given q1..q3.
+    """Wrist angles (q4, q5, q6) [rad] that give frame 6 of the PUMA-type ``robot`` the base-frame orientation
+    ``R_desired`` (3 x 3 rotation matrix), the arm at ``q123`` = (q1, q2, q3) [rad] (further entries are ignored).
 
     With R36 = R3^T R_desired and the PUMA wrist, R36 = Rz(q4) Ry(-q5) Rz(q6). flip=False returns the
     solution with q5 >= 0, flip=True the other one, (q4 + pi, -q5, q6 + pi). At the wrist singularity
@@ -165,10 +170,11 @@ def puma_wrist_angles(
 
 
 def two_link_ik(robot: Robot, p: np.ndarray, elbow: int = +1) -> np.ndarray:
-    """Joint angles (q1, q2) in (-pi, pi] that put the tip of a planar two-link arm at p = (x, y).
+    """Joint angles (q1, q2) [rad] in (-pi, pi] that put the tip of the planar two-link ``robot`` at ``p`` = (x, y)
+    [m] (further entries are ignored).
 
     elbow = +1 gives q2 >= 0, elbow = -1 gives q2 <= 0. Raises ValueError if |p| is outside
-    [|l1 - l2|, l1 + l2].
+    [|l1 - l2|, l1 + l2], and for a robot that is not a planar two-link arm (:func:`is_planar_two_link`).
     """
     if elbow not in (1, -1):
         raise ValueError(f"elbow must be +1 or -1, got {elbow!r}")
@@ -188,7 +194,7 @@ def two_link_ik(robot: Robot, p: np.ndarray, elbow: int = +1) -> np.ndarray:
 
 
 def joint_limit_centre(robot: Robot) -> np.ndarray:
-    """The middle of each joint's range [rad]: :func:`numeric_ik`'s default seed."""
+    """The middle of each joint's range (n,) [rad] of ``robot`` (its ``qlim``): :func:`numeric_ik`'s default seed."""
     return np.array([0.5 * (link.qlim[0] + link.qlim[1]) for link in robot.links])
 
 
@@ -201,7 +207,8 @@ def numeric_ik(
     tol: float = 1e-10,
     max_iter: int = 500,
 ) -> np.ndarray:
-    """Joint angles that put the controlled point at ``position`` (and the tool frame at ``orientation``).
+    """Joint angles (n,) [rad] that put the controlled point of ``robot`` (any arm) at ``position`` (and the tool
+    frame at ``orientation``).
 
     ``position`` holds the first k base-frame coordinates (k = 2 for a planar arm, else 3); ``orientation`` is a
     3 x 3 rotation matrix of the tool frame in the base frame, or None for a position alone. Damped least
@@ -209,12 +216,13 @@ def numeric_ik(
     (J J^T + lambda^2 I) y = e, dq = J^T y, for the error e = [position error; rotation vector of R_d R^T], with
     lambda halved after a step that reduces |e| and quadrupled (the step refused) after one that does not, so
     it is a Gauss-Newton step near a solution and a short gradient step far from one, and no joint moves more
-    than 0.2 rad a step. It converges to the
-    solution the seed leads to: the seed chooses the branch (elbow up or down, wrist flipped or not) and, for
-    a redundant arm or a position alone, the self-motion. Each angle is returned within pi of the seed.
+    than 0.2 rad a step. It converges to the solution the seed leads to: the seed chooses the branch (elbow up
+    or down, wrist flipped or not) and, for a redundant arm or a position alone, the self-motion. Each angle is
+    returned within pi of the seed.
 
-    Raises ValueError when |e| does not fall below ``tol`` (m, rad): a point out of reach, or a seed from
-    which the iteration stalls in a local minimum; the message gives the closest error reached.
+    Raises ValueError when |e| does not fall below ``tol`` (m, rad) within ``max_iter`` steps (refused ones
+    included): a point out of reach, or a seed from which the iteration stalls in a local minimum; the message
+    gives the closest error reached.
     """
     position = np.asarray(position, dtype=float)
     k = position.size

@@ -26,7 +26,8 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
-    """Homogeneous transform of one standard-DH row."""
+    """Homogeneous transform (4, 4) of one standard-DH row, Rz(theta) Tz(d) Tx(a) Rx(alpha): link length ``a`` [m],
+    twist ``alpha`` [rad], offset ``d`` [m] and joint angle ``theta`` [rad]."""
     ct, st = np.cos(theta), np.sin(theta)
     ca, sa = np.cos(alpha), np.sin(alpha)
     return np.array(
@@ -35,7 +36,8 @@ def dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
 
 
 def modified_dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
-    """Homogeneous transform of one modified-DH (Craig) row: Rx(alpha) Tx(a) Rz(theta) Tz(d)."""
+    """Homogeneous transform (4, 4) of one modified-DH (Craig) row: Rx(alpha) Tx(a) Rz(theta) Tz(d), the arguments
+    as in :func:`dh_transform` (``a`` and ``alpha`` being the row's a_{i-1} and alpha_{i-1})."""
     ct, st = np.cos(theta), np.sin(theta)
     ca, sa = np.cos(alpha), np.sin(alpha)
     return np.array(
@@ -44,7 +46,8 @@ def modified_dh_transform(a: float, alpha: float, d: float, theta: float) -> np.
 
 
 def link_frames(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Base-frame poses of frames 0..n, shape (n+1, 4, 4); frame 0 is the base, frame i moves with link i."""
+    """Base-frame poses of frames 0..n of ``robot`` at joint angles ``q`` (n,) [rad], shape (n+1, 4, 4); frame 0 is
+    the base, frame i moves with link i."""
     transform = modified_dh_transform if robot.convention == "modified" else dh_transform
     T = np.empty((robot.n + 1, 4, 4))
     T[0] = np.eye(4)
@@ -56,14 +59,16 @@ def link_frames(robot: Robot, q: np.ndarray) -> np.ndarray:
 def joint_axes(robot: Robot, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Joint axes z (n, 3) and a point on each o (n, 3), in the base frame, from the frames T of :func:`link_frames`.
 
-    Standard DH: joint i turns about z of frame i-1, through its origin; modified DH: about z of frame i.
+    Standard DH: joint i turns about z of frame i-1, through its origin; modified DH: about z of frame i; which
+    one is ``robot``'s convention.
     """
     joint = T[1:] if robot.convention == "modified" else T[:-1]
     return joint[:, :3, 2], joint[:, :3, 3]
 
 
 def tool_pose(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Pose of the controlled point: rotation of the last frame, origin moved by the tool offset."""
+    """Base-frame pose (4, 4) of the controlled point of ``robot`` at joint angles ``q`` (n,) [rad]: rotation of the
+    last frame, origin moved by the tool offset."""
     T = link_frames(robot, q)[-1].copy()
     T[:3, 3] += T[:3, :3] @ robot.tool
     return T
@@ -77,13 +82,16 @@ def _axes_and_origins(robot: Robot, q: np.ndarray):
 
 
 def jacobian(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Geometric Jacobian (6, n) of the tool point in the base frame: column i = [z × (p − o); z]."""
+    """Geometric Jacobian (6, n) of the tool point of ``robot`` in the base frame at joint angles ``q`` (n,) [rad]:
+    column i = [z × (p − o); z], the J of eq. (1)."""
     z, o, p = _axes_and_origins(robot, q)
     return np.vstack([cross(z, p - o).T, z.T])
 
 
 def jdot_qd(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """J'(q, qd) qd (6,): the tool's acceleration [r''; alpha] when q'' = 0, the term of the paper's eq. (2).
+
+    ``robot`` is the arm, ``q`` (n,) its joint angles [rad] and ``qd`` (n,) its joint velocities [rad/s].
 
     From the time derivative of each column: d/dt z_j = w_j × z_j, d/dt (p − o_j) = p' − o_j', with w_j
     the angular velocity of the link that carries axis j (link j-1, the base for j = 0) and o_j' the

@@ -42,7 +42,7 @@ class Choices(tuple):
         return self
 
     def value(self, name: str) -> int:
-        """The FMI value of an item."""
+        """The FMI value (position + 1) of the item ``name``; ValueError if it is not one of the names."""
         return self.index(name) + 1
 
 
@@ -62,12 +62,18 @@ class Spec:
 
 
 def parameter(default: Any, description: str, **spec: Any) -> Any:
-    """A dataclass field with this default and a :class:`Spec` (keyword arguments) in its metadata."""
+    """A dataclass field with this ``default`` and, in its metadata, a :class:`Spec` of ``description`` and ``spec``.
+
+    ``description`` says what the parameter is; in an array's, "{i}" stands for an element's number (a joint's,
+    per joint) and "{axis}" for its axis. The keyword arguments ``spec`` are the other fields of :class:`Spec`
+    (unit, min, max, items, per_joint, size, robot_default).
+    """
     return dataclasses.field(default=default, metadata={_KEY: Spec(description, **spec)})
 
 
 def declared(cls_or_obj: Any) -> list[tuple[dataclasses.Field, Spec]]:
-    """(field, spec) of every declared parameter of a dataclass, in field order."""
+    """(field, spec) of every declared parameter of ``cls_or_obj``, a dataclass or an instance of one, in field
+    order; fields not made by :func:`parameter` are left out."""
     return [(f, f.metadata[_KEY]) for f in dataclasses.fields(cls_or_obj) if _KEY in f.metadata]
 
 

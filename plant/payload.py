@@ -17,7 +17,8 @@ from .robot import Robot
 
 
 def inertia_matrix(inertia) -> np.ndarray:
-    """The symmetric 3 x 3 tensor of [Ixx, Iyy, Izz, Ixy, Iyz, Ixz] (the order of the robot files)."""
+    """The symmetric 3 x 3 tensor of ``inertia``, the six numbers [Ixx, Iyy, Izz, Ixy, Iyz, Ixz] (the order of the
+    robot files), in their unit (kg m^2)."""
     ixx, iyy, izz, ixy, iyz, ixz = np.asarray(inertia, dtype=float)
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 

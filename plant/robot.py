@@ -103,6 +103,10 @@ class Robot:
         return len(self.links)
 
     def task_rows(self, task: str) -> tuple[int, ...]:
+        """The rows of [v; omega] (0..5) that the robot's task named ``task`` controls.
+
+        Raises ValueError, listing the robot's tasks, for a name it does not have.
+        """
         if task not in self.tasks:
             raise ValueError(f"robot {self.name!r} has no task {task!r}; choose one of {sorted(self.tasks)}")
         return self.tasks[task]
@@ -202,7 +206,11 @@ def _link(t: dict, where: str) -> Link:
 
 
 def parse_robot(data: dict, source: str = "<dict>") -> Robot:
-    """Build a :class:`Robot` from the parsed TOML table of a description file."""
+    """Build a :class:`Robot` from ``data``, the parsed TOML table of a description file (as tomllib gives it).
+
+    ``source`` (the file's path) begins every message of the RobotDescriptionError raised for a malformed field, and
+    is kept as ``Robot.source``.
+    """
     _check_fields(data, _TOP_FIELDS, source)
     links_t = data.get("links")
     if not isinstance(links_t, list) or not links_t:
@@ -287,7 +295,11 @@ def standard_equivalent(robot: Robot) -> tuple[Robot, np.ndarray]:
 
 
 def load_robot(name_or_path: str | Path) -> Robot:
-    """Load a built-in robot by name (:func:`builtin_robots`, e.g. ``puma560``) or a description file by path."""
+    """Load a built-in robot by name (:func:`builtin_robots`, e.g. ``puma560``) or a description file by path.
+
+    ``name_or_path`` ending in ``.toml`` is a path, anything else a built-in name (FileNotFoundError if there is no
+    such robot). Raises RobotDescriptionError for a file that is not valid TOML or not a valid description.
+    """
     p = Path(name_or_path)
     if p.suffix != ".toml":
         builtin = ROBOTS_DIR / f"{name_or_path}.toml"
@@ -304,4 +316,5 @@ def load_robot(name_or_path: str | Path) -> Robot:
 
 
 def builtin_robots() -> list[str]:
+    """The names of the robot descriptions shipped in ``plant/robots``, sorted: what :func:`load_robot` takes."""
     return sorted(f.stem for f in ROBOTS_DIR.glob("*.toml"))

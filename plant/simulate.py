@@ -67,7 +67,8 @@ class InitialState:
 
 
 def applied_torque(robot: Robot, tau: np.ndarray, opts: PlantOptions) -> tuple[np.ndarray, bool]:
-    """The torque the actuators deliver, and whether any joint was clipped at its tau_max."""
+    """The torque (n,) [N m] the actuators deliver for the commanded ``tau`` (n,) [N m], and whether any joint was
+    clipped: at ``robot``'s tau_max when ``opts.saturation`` is on, else ``tau`` as it is."""
     tau = np.asarray(tau, dtype=float)
     if not opts.saturation:
         return tau, False
@@ -92,8 +93,24 @@ def rk4_step(
     h_int: float | None = None,
     opts: PlantOptions = PlantOptions(),
 ) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Advance (q, q') over one communication step H with tau held, in RK4 substeps of at most h_int
-    (default: ``opts.h_int``); returns (q, q', saturated).
+    """Advance (q, q') of eq. (3) over one communication step with the torque held; returns (q, q', saturated)
+    at its end, saturated True when the torque was clipped (:func:`applied_torque`).
+
+    Parameters
+    ----------
+    robot
+        The arm as described; the plant carries the payload of ``opts`` as well (:func:`~plant.payload.loaded`).
+    q, qd
+        Joint angles [rad] and velocities [rad/s] at the start of the step, each (n,).
+    tau
+        Commanded joint torques [N m], (n,).
+    H
+        The communication step [s], > 0.
+    h_int
+        Longest RK4 substep [s]: H is split into ceil(H / h_int) equal substeps (:func:`substeps`); None takes
+        ``opts.h_int``.
+    opts
+        The effects the plant includes (gravity, friction, armature, torque saturation) and its payload.
 
     Raises :class:`~plant.dynamics.StateDiverged` when the state stops being finite within the step.
     """

@@ -44,10 +44,13 @@ class Sphere:
     inner: bool = False  # the reachable side is outside the sphere
 
     def distance(self, p: np.ndarray) -> float:
+        """Signed distance [m] of the point ``p`` (as many coordinates as the centre) from the sphere, < 0 on its
+        reachable side (inside it, or outside it for an ``inner`` one)."""
         d = float(np.linalg.norm(p - self.centre)) - self.radius
         return -d if self.inner else d
 
     def point(self, rng: np.random.Generator) -> np.ndarray:
+        """A point uniformly distributed on the sphere (circle), drawn from ``rng``."""
         u = rng.normal(size=len(self.centre))
         return self.centre + self.radius * u / np.linalg.norm(u)
 
@@ -66,13 +69,18 @@ class Cylinder:
     z_hi: float
 
     def distance(self, p: np.ndarray) -> float:
+        """Signed distance [m] of the point ``p`` (3,) from the cylinder's side, < 0 outside it (the reachable side);
+        the heights z_lo, z_hi do not bound it here."""
         return self.radius - math.hypot(p[0], p[1])
 
     def point(self, rng: np.random.Generator) -> np.ndarray:
+        """A point uniformly distributed on the cylinder's side between z_lo and z_hi, drawn from ``rng``."""
         a = rng.uniform(-math.pi, math.pi)
         return np.array([self.radius * math.cos(a), self.radius * math.sin(a), rng.uniform(self.z_lo, self.z_hi)])
 
     def normal(self, p: np.ndarray) -> np.ndarray:
+        """Unit normal (3,) at ``p``, a point off the z-axis: horizontal, pointing to the axis (away from the
+        reachable side)."""
         rho = math.hypot(p[0], p[1])
         return -np.array([p[0] / rho, p[1] / rho, 0.0])
 
@@ -94,7 +102,7 @@ class Workspace:
         return max(s.distance(p) for s in self.surfaces.values())
 
     def region(self, p, tolerance: float = 1e-9) -> str:
-        """ "inside", "on" or "beyond" (within ``tolerance`` m of the boundary counts as on it)."""
+        """Where the point ``p`` lies: "inside", "on" or "beyond" ("on" within ``tolerance`` m of the boundary)."""
         d = self.distance(p)
         return "on" if abs(d) <= tolerance else ("inside" if d < 0 else "beyond")
 
@@ -107,7 +115,7 @@ class Workspace:
         depth: float = 0.5,
         surfaces: tuple[str, ...] | None = None,
     ) -> np.ndarray:
-        """A random point in a region, by rejection:
+        """A random point in ``region``, drawn from ``rng`` by rejection (ValueError if 10 000 tries find none):
 
         * "inside": uniform over the workspace at least ``margin`` from its boundary;
         * "on": on one of ``surfaces`` (default all; one chosen at random, then a uniform point of it) where
