@@ -164,8 +164,10 @@ class ControllerOutput:
 def check_controller_gains(robot: Robot, params: ControllerParams) -> dict[str, LoopAnalysis]:
     """Analyse the sampled loop of each gain set the task uses, warning (GainWarning) about bad ones.
 
-    Per axis the ideal computed-torque loop is a sampled PD double integrator (gains.py); the position
-    gains matter when the task has position rows, the orientation gains when it has orientation rows.
+    ``params`` gives the task, gains, Ts and joint control; ``robot`` the task's rows and, for robust joint
+    control, its M(q). Returns the analyses by gain set ("position", "orientation", "joints"). Per axis the
+    ideal computed-torque loop is a sampled PD double integrator (gains.py); the position gains matter when
+    the task has position rows, the orientation gains when it has orientation rows.
     With robust joint control the ratios j_i / M_ii(q) over the joint ranges are checked against the
     sampled loop's stability range too (:func:`~drrac_ctrl.gains.check_robust_joint`, key "joints").
     """
@@ -184,7 +186,8 @@ def check_controller_gains(robot: Robot, params: ControllerParams) -> dict[str, 
 
 
 def joint_inertia(robot: Robot, params: ControllerParams) -> np.ndarray:
-    """The j_i of robust joint control, (n,): the parameter, or the robot's default."""
+    """The j_i of robust joint control, (n,) [kg m^2]: ``params.joint_inertia`` (one number is taken for every
+    joint), or when it is None the default of ``robot`` (:func:`~drrac_ctrl.joint.default_joint_inertia`)."""
     j = np.broadcast_to(np.asarray(robot_value(params, "joint_inertia", robot), dtype=float), (robot.n,))
     return j.copy()
 
@@ -251,9 +254,10 @@ class SampledController:
         With robust joint control the sample uses the memory of the previous one and, if ``advance``,
         replaces it with its own (``advance=False`` previews the sample, as during initialization).
 
-        r_d, v_d, a_d have one entry per position row of the task (2 for the planar arm: x, y; 3 for the
+        ``q`` [rad] and ``qd`` [rad/s] (n,) are the measured joint angles and velocities. r_d [m], v_d [m/s]
+        and a_d [m/s^2] have one entry per position row of the task (2 for the planar arm: x, y; 3 for the
         PUMA); quat_d (w, x, y, z) is the desired orientation, required when the task has orientation
-        rows (ignored otherwise), and omega_d, alpha_d have one entry per orientation row.
+        rows (ignored otherwise), and omega_d [rad/s], alpha_d [rad/s^2] have one entry per orientation row.
         Missing velocity/acceleration setpoints are zero (the step commands of the paper).
         """
         n, p = self.robot.n, self.params
@@ -347,8 +351,9 @@ class SampledController:
     def step(self, t: float, q: np.ndarray, qd: np.ndarray, r_d: np.ndarray, **setpoints) -> ControllerOutput:
         """Zero-order hold: compute a new sample at t = k Ts, otherwise return the held one.
 
-        ``setpoints`` are the keyword arguments of :meth:`sample`. Raises ValueError when no sample has
-        been computed yet and t is not a sample instant.
+        ``t`` [s] is the current time; ``q``, ``qd``, ``r_d`` and ``setpoints`` (the keyword arguments) are
+        those of :meth:`sample`. Raises ValueError when no sample has been computed yet and t is not a sample
+        instant.
         """
         if self.sample_index(t, self.params.Ts) is not None:
             self._held = self.sample(q, qd, r_d, **setpoints)

@@ -107,7 +107,8 @@ def _check(kp: float, kd: float, Ts: float, delay_samples: int) -> None:
 
 
 def zoh_double_integrator(Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of x = (position, velocity) under a force held over each sample: x+ = A x + B u, exactly."""
+    """(A, B) of x = (position, velocity) under a force held over each sample of ``Ts`` [s]: x+ = A x + B u,
+    exactly."""
     return np.array([[1.0, Ts], [0.0, 1.0]]), np.array([[Ts * Ts / 2.0], [Ts]])
 
 
@@ -124,7 +125,11 @@ def _loop(kp: float, kd: float, Ts: float, delay_samples: int) -> tuple[np.ndarr
 
 def sampled_loop(kp: float, kd: float, Ts: float, delay_samples: int = 0) -> control.StateSpace:
     """Discrete closed loop as a python-control system, input r_d, outputs (position, velocity):
-    u = kp r_d - [kp, kd] x (delayed)."""
+    u = kp r_d - [kp, kd] x (delayed).
+
+    ``kp`` [1/s^2] and ``kd`` [1/s] are the PD gains, ``Ts`` [s] the sampling period (the system's dt), and
+    ``delay_samples`` 0 or 1: with 1, u of sample k is applied over sample k+1 (a third state holds it).
+    """
     import control
 
     _check(kp, kd, Ts, delay_samples)
@@ -181,6 +186,9 @@ def _margins(A: np.ndarray, B: np.ndarray, K: np.ndarray, Ts: float) -> tuple[fl
 def analyse(kp: float, kd: float, Ts: float, delay_samples: int = 0) -> LoopAnalysis:
     """Poles, spectral radius, equivalent damping, margins and a verdict of one axis.
 
+    ``kp`` [1/s^2] and ``kd`` [1/s] (both >= 0) are the PD gains of a* = kp (r_d - x) - kd x', ``Ts`` [s] the
+    sampling period and ``delay_samples`` 0 (a* applied at once) or 1 (a* of sample k applied over sample k+1).
+
     The equivalent natural frequency and damping of a pole z are those of s = ln(z) / Ts, as python-control's
     ``damp`` defines them: wn = |s|, zeta = -Re(s) / |s|.
     """
@@ -225,7 +233,11 @@ def analyse(kp: float, kd: float, Ts: float, delay_samples: int = 0) -> LoopAnal
 
 
 def check_gains(kp: float, kd: float, Ts: float, delay_samples: int = 0, *, what: str = "") -> LoopAnalysis:
-    """Analyse one axis and emit a :class:`GainWarning` when it is unstable or badly damped."""
+    """:func:`analyse` of one axis, emitting a :class:`GainWarning` when it is unstable or badly damped.
+
+    ``kp``, ``kd``, ``Ts`` and ``delay_samples`` are those of :func:`analyse`; ``what`` (e.g. "position")
+    names the gain set at the start of the warning.
+    """
     result = analyse(kp, kd, Ts, delay_samples)
     if result.verdict != "ok":
         label = f"{what} " if what else ""
@@ -295,8 +307,9 @@ def _robust_controller(ratio: float, kp: float, kv: float, Ts: float, ny: int):
 def robust_joint_loop(ratio: float, kp: float, kv: float, Ts: float) -> control.StateSpace:
     """The closed sampled loop of one joint under robust joint control, u = -kp q - kv q' (m = 1, j = ratio).
 
-    States: the ZOH plant's q, q' (only q' when kp = 0: the velocity loop alone), the controller's tau(k-1)
-    and q'(k-1).
+    ``ratio`` = j/m is the controller's inertia over the true one, ``kp`` [1/s^2] and ``kv`` [1/s] the outer
+    law's gains and ``Ts`` [s] the sampling period. States: the ZOH plant's q, q' (only q' when kp = 0: the
+    velocity loop alone), the controller's tau(k-1) and q'(k-1).
     """
     import control
 
@@ -350,7 +363,11 @@ def analyse_robust_joint(
 ) -> RobustJointAnalysis:
     """The ratios j_i / M_ii(q) over the joint ranges against the stable range of each outer channel.
 
-    ``gains``: the (kp, kd) of the task's PD axes; DRRAC adds its rate-damping channel u = -q'/Ts.
+    ``robot`` gives M(q) over its joint ranges (:func:`drrac_ctrl.joint.workspace_mass_matrices`), ``j`` (n,)
+    [kg m^2] are the controller's joint inertias, ``gains`` the (kp [1/s^2], kd [1/s]) of the task's PD axes
+    (repeats count once) and ``Ts`` [s] the sampling period; with ``scheme`` "DRRAC" (the default) the
+    rate-damping channel u = -q'/Ts is checked too, with any other name of :data:`drrac_ctrl.laws.SCHEMES`
+    the PD channels alone.
     """
     from .joint import workspace_mass_matrices
 
@@ -392,7 +409,8 @@ def analyse_robust_joint(
 def check_robust_joint(
     robot, j: np.ndarray, gains: list[tuple[float, float]], Ts: float, scheme: str = "DRRAC"
 ) -> RobustJointAnalysis:
-    """:func:`analyse_robust_joint`, emitting a :class:`GainWarning` when a joint leaves the stable range."""
+    """:func:`analyse_robust_joint` of ``robot``, ``j``, ``gains``, ``Ts`` and ``scheme`` (the same arguments),
+    emitting a :class:`GainWarning` when a joint leaves the stable range."""
     result = analyse_robust_joint(robot, j, gains, Ts, scheme)
     if not result.stable:
         warnings.warn(

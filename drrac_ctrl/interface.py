@@ -52,13 +52,14 @@ UNITS: dict[str, dict[str, int]] = {  # unit -> SI base-unit exponents (modelDes
 
 
 def position_size(robot: Robot) -> int:
-    """Size of r_d, v_d and a_d: entry k is task row k (x, y, z), up to the highest position row any task uses."""
+    """Size of r_d, v_d and a_d for ``robot``: entry k is task row k (x, y, z), up to the highest position row
+    any of its tasks uses (0 if none has position rows)."""
     rows = [r for rows in robot.tasks.values() for r in rows if r < 3]
     return max(rows) + 1 if rows else 0
 
 
 def has_orientation(robot: Robot) -> bool:
-    """Whether some task controls orientation rows (then the controller takes quat_d)."""
+    """Whether some task of ``robot`` controls orientation rows (then the controller takes quat_d)."""
     return any(r >= 3 for rows in robot.tasks.values() for r in rows)
 
 
@@ -137,7 +138,9 @@ class Scalar:
 def parameter_rows(
     cls: type, c_field: Callable[[str], str], *, items: dict[str, Callable[[Robot], Choices]] | None = None
 ) -> list[Row]:
-    """The rows of the parameters a dataclass declares (:func:`plant.parameters.parameter`).
+    """The rows of the parameters the dataclass ``cls`` declares (:func:`plant.parameters.parameter`), in order.
+
+    ``c_field`` maps a parameter's name to its member designator in struct drm_model (e.g. "p.kp_pos").
 
     The kind follows the default: str an Enumeration of the declared items (or of ``items[name]``, per
     robot), bool a Boolean, a number a Real (one per joint, or an array of the declared size, if declared

@@ -47,7 +47,8 @@ _WORKSPACE: dict[tuple, np.ndarray] = {}  # robot data -> M at the workspace sam
 
 
 def workspace_samples(robot: Robot, count: int = WORKSPACE_SAMPLES) -> np.ndarray:
-    """(count, n) configurations spread over the joint ranges qlim (the Sobol sequence, not scrambled)."""
+    """(count, n) configurations [rad] spread over the joint ranges qlim of ``robot``'s links: the first
+    ``count`` points of the Sobol sequence, not scrambled, so reproducible (a power of two keeps its balance)."""
     from scipy.stats import qmc
 
     lo = np.array([link.qlim[0] for link in robot.links])
@@ -71,7 +72,8 @@ def workspace_mass_matrices(robot: Robot) -> np.ndarray:
 
 
 def default_joint_inertia(robot: Robot) -> np.ndarray:
-    """j_i: the smallest M_ii(q), armature included, over the joint ranges (:func:`workspace_samples`).
+    """j_i (n,) [kg m^2]: the smallest M_ii(q) of ``robot``, armature included, over the joint ranges
+    (:func:`workspace_samples`).
 
     On the safe side of the sampled stability range (:func:`drrac_ctrl.gains.robust_ratio_range`), whose
     upper end is below 2 (4/3 along directions that DRRAC damps fully): j_i / M_ii(q) <= 1 everywhere.
@@ -98,6 +100,10 @@ def robust_torque(
     """(tau(k), the acceleration estimate q''(k-1), the memory for sample k+1) of the robust joint controller.
 
     tau(k) = clip(tau(k-1) + j (q''*(k) - (q'(k) - q'(k-1)) / Ts), -tau_max, tau_max); see the module docstring.
+    ``j`` (n,) [kg m^2] are the constant joint inertias, ``Ts`` [s] the sampling period, ``tau_max`` (n,) [N m]
+    the actuator limits, ``memory`` the :class:`JointMemory` the previous sample returned
+    (``JointMemory.fresh(n)`` before the first), ``qd`` = q'(k) (n,) [rad/s] the measured joint velocity and
+    ``qdd_cmd`` = q''*(k) (n,) [rad/s^2] the commanded joint acceleration of the Cartesian law.
     """
     qd = np.asarray(qd, dtype=float)
     qdd_est = (qd - memory.qd) / Ts if memory.started else np.zeros_like(qd)

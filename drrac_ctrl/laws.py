@@ -108,9 +108,10 @@ def reference_acceleration(
     """Reference task acceleration a* (m,): the bracket of eq. (6), J'q' included.
 
     a* = xdd_d + K_D (xd_d - J q') + K_P V eps - J'q', everything restricted to the m task rows: J (m, n)
-    and jdot_qd = J'q' (m,) are those rows, eps (m,) the matching rows of [eps_r; eps_e], kp and kd the
-    diagonals of K_P and K_D (scalars or (m,)), xdd_d and xd_d the desired [r''; alpha] and [r'; omega]
-    rows (zero when None). ``position`` (bool (m,), default all rows) marks the rows of eps_r; when
+    and jdot_qd = J'q' (m,) are those rows, qd = q' (n,) the joint velocity [rad/s], eps (m,) the matching
+    rows of [eps_r; eps_e] (eps_r [m], eps_e of :func:`drrac_ctrl.orientation.orientation_error`), kp [1/s^2]
+    and kd [1/s] the diagonals of K_P and K_D (scalars or (m,)), xdd_d and xd_d the desired [r''; alpha] and
+    [r'; omega] rows (zero when None). ``position`` (bool (m,), default all rows) marks the rows of eps_r; when
     v_max > 0 their K_P term is scaled by the speed factor V of eqs. (37)-(38), computed from ||eps_r|| and
     the (common) position gains kp, kd of those rows; likewise the other (orientation) rows with
     omega_max > 0, from ||eps_e|| and their gains; V = 1 where the limit is 0.
@@ -181,9 +182,10 @@ def _check_rho(rho: float) -> float:
 
 
 def null_directions(svd: JacobianSVD) -> np.ndarray:
-    """Which right singular vectors v_1..v_n (bool (n,)) span the null space of J: v_{m+1}..v_n, and the v_i of a
-    singular value sigma_i <= tol = max(m, n) eps sigma_1, rounding noise of an exact singularity (RAC drops
-    them; there v_m is any direction of a larger null space, so only the whole of it is well defined)."""
+    """Which right singular vectors v_1..v_n of ``svd`` (:func:`task_svd` of J) span the null space of J, as
+    bool (n,): v_{m+1}..v_n, and the v_i of a singular value sigma_i <= tol = max(m, n) eps sigma_1, rounding
+    noise of an exact singularity (RAC drops them; there v_m is any direction of a larger null space, so only
+    the whole of it is well defined)."""
     m, n = svd.U.shape[0], svd.Vt.shape[0]
     null = np.ones(n, dtype=bool)
     null[:m] = svd.s <= max(m, n) * np.finfo(float).eps * svd.s[0]
@@ -192,7 +194,8 @@ def null_directions(svd: JacobianSVD) -> np.ndarray:
 
 def rac(svd: JacobianSVD, a: np.ndarray) -> np.ndarray:
     """RAC, eq. (6) with J^-1 replaced by the truncated pseudo-inverse: sum_{sigma_i > tol} (u_i^T a)/sigma_i v_i,
-    tol = max(m, n) eps sigma_1 (:func:`null_directions`)."""
+    tol = max(m, n) eps sigma_1 (:func:`null_directions`); q''* (n,) from ``svd`` (:func:`task_svd` of J) and
+    ``a`` = a* (m,) (:func:`reference_acceleration`)."""
     m = svd.U.shape[0]
     keep = ~null_directions(svd)[:m]
     inv = np.zeros(m)
@@ -203,7 +206,9 @@ def rac(svd: JacobianSVD, a: np.ndarray) -> np.ndarray:
 def darac(svd: JacobianSVD, a: np.ndarray, rho: float) -> np.ndarray:
     """DARAC, eq. (12): sum_{i<=m} sigma_i / (sigma_i^2 + rho^2) (u_i^T a) v_i (the minimiser of eq. 13).
 
-    With rho = 0 and sigma_i = 0 the 0/0 gain is taken as 0 (the degenerate part is dropped, as in RAC).
+    q''* (n,) from ``svd`` (:func:`task_svd` of J), ``a`` = a* (m,) and the damping factor ``rho`` >= 0
+    (:func:`damping`, eq. 28). With rho = 0 and sigma_i = 0 the 0/0 gain is taken as 0 (the degenerate part
+    is dropped, as in RAC).
     """
     rho = _check_rho(rho)
     m = svd.U.shape[0]
@@ -213,7 +218,8 @@ def darac(svd: JacobianSVD, a: np.ndarray, rho: float) -> np.ndarray:
 
 
 def rate_damping_factors(svd: JacobianSVD, rho_r: float, null_space: bool = True) -> np.ndarray:
-    """c_i (n,) of eq. (26): rho_r^2 / (sigma_i^2 + rho_r^2) for i <= m, 1 for the null-space directions
+    """c_i (n,) of eq. (26) for the singular values of ``svd`` (:func:`task_svd` of J) and the rate damping
+    ``rho_r`` >= 0: rho_r^2 / (sigma_i^2 + rho_r^2) for i <= m, 1 for the null-space directions
     (0 on :func:`null_directions` with ``null_space=False``: a posture task steers them instead).
 
     The 0/0 case sigma_i = rho_r = 0 is given its limit rho_r -> 0+, c_i = 1.
@@ -231,8 +237,13 @@ def rate_damping_factors(svd: JacobianSVD, rho_r: float, null_space: bool = True
 def drrac(
     svd: JacobianSVD, a: np.ndarray, qd: np.ndarray, rho_r: float, dt: float, null_space: bool = True
 ) -> np.ndarray:
-    """DRRAC, eqs. (24)-(26): DARAC(rho_r) a* - (1/dt) sum_i c_i (v_i^T q') v_i (see the module docstring);
-    ``null_space=False`` leaves the null-space directions undamped (c_i = 0 there) for a posture task."""
+    """DRRAC, eqs. (24)-(26): DARAC(rho_r) a* - (1/dt) sum_i c_i (v_i^T q') v_i (see the module docstring).
+
+    q''* (n,) from ``svd`` (:func:`task_svd` of J), ``a`` = a* (m,), the joint velocity ``qd`` = q' (n,)
+    [rad/s], the rate damping ``rho_r`` >= 0 (c_i of :func:`rate_damping_factors`) and the sampling period
+    ``dt`` > 0 [s]; ``null_space=False`` leaves the null-space directions undamped (c_i = 0 there) for a
+    posture task.
+    """
     if not (dt > 0.0 and np.isfinite(dt)):
         raise ValueError(f"DRRAC needs a sampling period dt > 0, got {dt}")
     c = rate_damping_factors(svd, rho_r, null_space)
@@ -240,12 +251,18 @@ def drrac(
 
 
 def posture_acceleration(q: np.ndarray, qd: np.ndarray, centre: np.ndarray, kp: float, kd: float) -> np.ndarray:
-    """q''_0 = kp (q_c - q) - kd q' (n,): the joint-space PD of a posture task that centres the joints on q_c."""
+    """q''_0 = kp (q_c - q) - kd q' (n,): the joint-space PD of a posture task that centres the joints on q_c.
+
+    ``q`` and ``qd`` = q' are the joint positions [rad] and velocities [rad/s] (n,), ``centre`` = q_c (n,)
+    [rad] the posture to steer to (the middle of the joint ranges in the controller), ``kp`` [1/s^2] and
+    ``kd`` [1/s] the PD gains.
+    """
     return kp * (np.asarray(centre, dtype=float) - np.asarray(q, dtype=float)) - kd * np.asarray(qd, dtype=float)
 
 
 def null_space_projection(svd: JacobianSVD, x: np.ndarray) -> np.ndarray:
-    """N x = sum (v_i^T x) v_i over the :func:`null_directions` (n,): the part of x that moves no task row."""
+    """N x = sum (v_i^T x) v_i over the :func:`null_directions` of ``svd`` (:func:`task_svd` of J): the part of
+    the joint-space vector ``x`` (n,) that moves no task row."""
     null = svd.Vt[null_directions(svd)]
     return null.T @ (null @ np.asarray(x, dtype=float))
 
@@ -288,6 +305,9 @@ def feedback_velocity(
 def lm_damping(svd: JacobianSVD, eps: np.ndarray, k_mu: float) -> float:
     """VRRAC's Levenberg-Marquardt damping of the feedback, mu^2 = k_mu ||eps||^2 + eps_mach sigma_1^2.
 
+    ``svd`` (:func:`task_svd` of J) gives sigma_1, ``eps`` (m,) is the task error [eps_r; eps_e] of
+    :func:`reference_acceleration` and ``k_mu`` >= 0 the gain of the residual term.
+
     The first term is the damping proportional to the squared residual (Yamashita and Fukushima 2001). It
     vanishes at a zero-residual solution, where a singular value and the error both reach rounding level;
     the floor eps_mach sigma_1^2 (sigma_1 / 6.7e7) keeps the reference from dividing the one by the other
@@ -301,7 +321,8 @@ def step_damping(svd: JacobianSVD, x_ref: np.ndarray, h_m: np.ndarray, dt: float
     """VRRAC's damping kappa_i (m,) of the sampled step along the most degenerate direction: 0 for i < m and
     2 dt max(0, -x_ref^T h_m) for i = m.
 
-    x_ref (m,) is the task velocity the reference asks for, xd_d + r V eps, and h_m the task rows of
+    ``svd`` (:func:`task_svd` of J) gives m, ``dt`` is the sampling period [s],
+    x_ref (m,) the task velocity the reference asks for, xd_d + r V eps, and h_m (m,) the task rows of
     J'(q, v_m) v_m = d^2x/dtau^2 along v_m. -(r V eps)^T h_m is r V times the residual part of the curvature of
     ||eps||^2 / 2 along v_m, the part Gauss-Newton leaves out, and -xd_d^T h_m the same for the desired motion:
     with kappa_m added to sigma_m^2 + mu^2, one sample's step dt q'_ref along v_m goes at most half-way to the
@@ -325,9 +346,10 @@ def reference_rate(
     """VRRAC's q'_ref (n,) = sum_i sigma_i [u_i^T xd_d / (sigma_i^2 + rho^2 + kappa_i)
     + u_i^T x_fb / (sigma_i^2 + mu^2 + kappa_i)] v_i, 0 on the null space.
 
-    The desired task velocity xd_d (m,) is damped as the resolved rate of eq. (8) with the rho of eq. (28);
-    the feedback velocity x_fb (m,) (:func:`feedback_velocity`) by the Levenberg-Marquardt mu^2
-    (:func:`lm_damping`), which vanishes with the error; kappa (:func:`step_damping`) damps both along v_m.
+    ``svd`` is :func:`task_svd` of J. The desired task velocity xd_d (m,) is damped as the resolved rate of
+    eq. (8) with the rho of eq. (28); the feedback velocity x_fb (m,) (:func:`feedback_velocity`) by the
+    Levenberg-Marquardt ``mu2`` = mu^2 >= 0 (:func:`lm_damping`), which vanishes with the error; kappa
+    (scalar or (m,), >= 0; :func:`step_damping`) damps both along v_m.
     """
     rho = _check_rho(rho)
     if not (np.isfinite(mu2) and mu2 >= 0.0):
@@ -344,9 +366,14 @@ def reference_rate(
 def vrrac(
     svd: JacobianSVD, a: np.ndarray, qd: np.ndarray, qd_ref: np.ndarray, beta: float, dt: float, null_space: bool = True
 ) -> np.ndarray:
-    """VRRAC (module docstring): (J^T J + beta^2 I) q''* = J^T a* - (beta^2/dt)(q' - q'_ref), q'_ref of
-    :func:`reference_rate` (0 on the null space, so there q''* = -q'/dt); ``null_space=False`` leaves the
-    :func:`null_directions` to a posture task (q''* = 0 there), as :func:`drrac` does."""
+    """VRRAC (module docstring): (J^T J + beta^2 I) q''* = J^T a* - (beta^2/dt)(q' - q'_ref), solved as q''* (n,).
+
+    ``svd`` is :func:`task_svd` of J, ``a`` = a* (m,), ``qd`` = q' the joint velocity and ``qd_ref`` = q'_ref
+    the reference rate of :func:`reference_rate` (both (n,) [rad/s]; q'_ref is 0 on the null space, so there
+    q''* = -q'/dt), ``beta`` > 0 the damping weight and ``dt`` > 0 the sampling period [s];
+    ``null_space=False`` leaves the :func:`null_directions` to a posture task (q''* = 0 there), as
+    :func:`drrac` does.
+    """
     if not (dt > 0.0 and np.isfinite(dt)):
         raise ValueError(f"VRRAC needs a sampling period dt > 0, got {dt}")
     if not (beta > 0.0 and np.isfinite(beta)):
@@ -382,6 +409,8 @@ def solve(
 ) -> tuple[np.ndarray, JacobianSVD, float]:
     """q''* of ``scheme`` in :data:`SCHEMES`, from one SVD of J; returns (qdd, svd, rho_used).
 
+    ``J`` (m, n) holds the task rows of the Jacobian, ``a`` = a* (m,) (:func:`reference_acceleration`),
+    ``qd`` = q' (n,) the joint velocity [rad/s] and ``dt`` > 0 the sampling period [s] (DRRAC and VRRAC).
     ``rho`` is the damping factor, or a function of sigma_min (e.g. :func:`damping`, eq. 28) evaluated on
     the same SVD. rho_used is the damping the law applied: 0 for RAC. ``posture``: the joint acceleration
     q''_0 of a posture task (:func:`posture_acceleration`), whose null-space part is added (module docstring).

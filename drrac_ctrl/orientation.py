@@ -64,7 +64,7 @@ def quat_to_rot(w: float, x: float, y: float, z: float) -> np.ndarray:
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (Shepperd's method).
+    """Unit quaternion (w, x, y, z) with w >= 0 of the rotation matrix ``R`` (3, 3) (Shepperd's method).
 
     The largest of 1 + trace and 1 + 2 R_ii - trace selects the component computed by a square root, so
     no division is by a small number at any angle, theta = pi included.
@@ -108,8 +108,10 @@ def orientation_error(R: np.ndarray, R_d: np.ndarray, form: str = "theta") -> np
     """eps_e = f(theta) u (3,) of R_e = R_d R^T in the base frame, for f in :data:`ORIENTATION_FORMS`.
 
     Eq. (6) and the Theorem of Section 4 (f = theta, tan(theta/2), sin(theta), sin(theta/2)); with the
-    quaternion (w, v) of R_e these are theta/|v| v, v/w, 2 w v and v. Raises ValueError for "tan_half"
-    at theta = pi, where the Rodrigues parameters do not exist.
+    quaternion (w, v) of R_e these are theta/|v| v, v/w, 2 w v and v. ``R`` and ``R_d`` (3, 3) are the current
+    and the desired orientation, ``form`` one of the keys of :data:`ORIENTATION_FORMS` (default "theta", the
+    only form whose eps_e is in rad). Raises ValueError for "tan_half" at theta = pi, where the Rodrigues
+    parameters do not exist.
     """
     if form not in ORIENTATION_FORMS:
         raise ValueError(f"unknown orientation error form {form!r}; choose one of {ORIENTATION_FORMS}")

@@ -44,7 +44,10 @@ class SingularHistory:
 
 
 def singular_history(robot: Robot, task: str, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> SingularHistory:
-    """d_k, v_m^T q', v_m^T q''* for each row of q, qd, qdd (N, n)."""
+    """d_k, v_m^T q', v_m^T q''* for each row of q [rad], qd = q' [rad/s] and qdd = q''* [rad/s^2], all (N, n).
+
+    J is the Jacobian of ``robot`` restricted to the rows of its task named ``task`` (:meth:`Robot.task_rows`).
+    """
     rows = list(robot.task_rows(task))
     m = len(rows)
     if not len(q):
@@ -77,7 +80,14 @@ class Summary:
 def summarize(
     result: np.ndarray, robot: Robot, task: str, scheme: str, threshold: float, stopped: str | None = None
 ) -> Summary:
-    """The :class:`Summary` of a recorded run (fields ``plant.q``, ``plant.qd``, ``controller.*``)."""
+    """The :class:`Summary` of a recorded run (see the module docstring for the definitions).
+
+    ``result`` is the run's structured array (fields ``time``, ``plant.q``, ``plant.qd``,
+    ``controller.qdd_cmd``, ``controller.pos_err``, ``controller.ori_err``), ``robot`` and ``task`` (a name of
+    ``robot.tasks``) give the Jacobian of :func:`singular_history`, ``scheme`` labels the summary, ``threshold``
+    is the sigma_min below which the arm counts as at the singular configuration (also the hysteresis of a
+    pass), and ``stopped`` says why the run ended early (None: it ran to the end).
+    """
     t = result["time"]
     q, qd = columns(result, "plant.q"), columns(result, "plant.qd")
     hist = singular_history(robot, task, q, qd, columns(result, "controller.qdd_cmd"))
@@ -116,13 +126,14 @@ WIDTH = 100  # of the table format_summaries prints (one column per scheme, up t
 
 
 def format_summaries(summaries: list[Summary], threshold: float, travel_joints: tuple[int, ...] = ()) -> str:
-    """A table with one column per scheme, each row saying what it measures, then what stopped a run early.
+    """A table of ``summaries`` (of :func:`summarize`), one column per scheme, each row saying what it measures,
+    then what stopped a run early.
 
     Rows in words: when the smallest singular value of the task Jacobian first fell below ``threshold``
-    (or the arm went through the singular configuration between two samples), the passes through it,
-    the final errors, each joint's final speed, and the path length and net turn of the joints
-    ``travel_joints`` (1-based; the wrist joints that turn against each other in self-motion). Lines are at
-    most :data:`WIDTH` characters for up to four schemes.
+    (the one the summaries were made with; or the arm went through the singular configuration between two
+    samples), the passes through it, the final errors, each joint's final speed, and the path length and net
+    turn of the joints ``travel_joints`` (1-based; the wrist joints that turn against each other in
+    self-motion). Lines are at most :data:`WIDTH` characters for up to four schemes.
     """
     n = len(summaries[0].final_speeds)
     lines: list[tuple[str, list[str]]] = []
