@@ -254,7 +254,7 @@ def ctypes_params(kind: str, robot: plant.Robot, params) -> ctypes.Structure:
         elif m.name == "task":
             values["task"] = list(robot.tasks).index(params.task)
         elif specs[m.name].items is not None:
-            values[m.name] = specs[m.name].items.index(getattr(params, m.name)) + 1
+            values[m.name] = specs[m.name].items.value(getattr(params, m.name))
         elif m.count is not None:  # an array; per joint: one number for all or one each
             size = m.length(robot.n)
             value = np.broadcast_to(np.asarray(robot_value(params, m.name, robot), dtype=float), (size,))
