@@ -352,7 +352,7 @@ def _ports_by_storage(comp: Component, variables: list[Variable]) -> tuple[list[
 
 
 def write_values(comp: Component, values: Mapping[str, Any]) -> None:
-    """Send values (scalar name -> value, already coerced, as :meth:`Master.set` keeps them) to an
+    """Send ``values`` (scalar name -> value, already coerced, as :meth:`Master.set` keeps them) to ``comp``, an
     instantiated component, one write call per storage type."""
     ports, where = _ports_by_storage(comp, [comp.variables[name] for name in values])
     for name, value in values.items():
@@ -394,9 +394,11 @@ class Master:
         debug_logging: bool = False,
         pool: FMUPool | None = None,
     ) -> FMUComponent:
-        """Load an FMI 2.0 or FMI 3.0 co-simulation FMU as instance ``name``.
+        """Load the FMI 2.0 or FMI 3.0 co-simulation FMU file at ``path`` as instance ``name`` and add it.
 
         ``sampled`` (see :mod:`drrac_ctrl.components`): None takes it from the FMU's vendor annotation.
+        ``debug_logging`` instantiates it with loggingOn, so that it logs every category (the samples computed,
+        each FMI call), not only errors; its last 50 messages are reported with any error.
         ``pool``: take the extraction and an instance from an :class:`~drrac_ctrl.components.FMUPool`.
         """
         if name in self._components:
@@ -436,13 +438,15 @@ class Master:
         return out
 
     def component(self, name: str) -> Component:
+        """The component added as instance ``name``; a ValueError naming close matches if there is none."""
         try:
             return self._components[name]
         except KeyError:
             raise ValueError(f"no instance named {name!r}; {_close(name, self._components)}") from None
 
     def variables(self, ref: str) -> tuple[Component, list[Variable]]:
-        """Resolve ``"instance.variable"`` (an array name stands for all its elements)."""
+        """Resolve ``ref``, written ``"instance.variable"``: the component and the scalars the variable name
+        stands for (an array name stands for all its elements, in index order)."""
         inst, dot, name = ref.partition(".")
         if not dot or not name:
             raise ValueError(f"{ref!r} must be written instance.variable, e.g. 'controller.tau'")
@@ -456,7 +460,9 @@ class Master:
             ) from None
 
     def connect(self, source: str, destination: str) -> None:
-        """Connect an output to an input, e.g. ``connect("controller.tau", "plant.tau")``."""
+        """Connect the output ``source`` to the input ``destination``, both written ``"instance.variable"``, e.g.
+        ``connect("controller.tau", "plant.tau")``: arrays element by element, of equal size and matching types;
+        an input takes one source."""
         src, svars = self.variables(source)
         dst, dvars = self.variables(destination)
         if len(svars) != len(dvars):
@@ -486,7 +492,8 @@ class Master:
             self._connections.append((src.name, sv, dst.name, dv))
 
     def set(self, instance: str, values: Mapping[str, Any] | None = None, **kw: Any) -> None:
-        """Set parameters or start values of inputs before the run; arrays by their name with a sequence.
+        """Set parameters or start values of inputs of ``instance`` before the run, from ``values`` (name ->
+        value) and the keyword arguments ``kw`` (which win over ``values``); arrays by their name with a sequence.
 
         Enumerations take an item name (``scheme="DARAC"``, case-insensitive) or its number, Booleans
         True/False. Values are checked here and applied after instantiation, before initialisation.
@@ -514,7 +521,8 @@ class Master:
                     raise ValueError(f"{instance}.{e}") from None
 
     def record(self, *refs: str) -> None:
-        """Choose the variables to record (any causality); by default every output is recorded."""
+        """Record the variables named in ``refs`` (``"instance.variable"``, arrays by name; any causality), after
+        those chosen before; without a call every output is recorded."""
         for ref in refs:
             comp, variables = self.variables(ref)
             for v in variables:
@@ -590,7 +598,10 @@ class Master:
         progress: Callable[[int, int], None] | None = None,
         limits: Mapping[str, float] | None = None,
     ) -> np.ndarray:
-        """Simulate from start_time to stop_time with communication step step_size.
+        """Simulate from start_time to stop_time [s] with communication step step_size [s].
+
+        ``ordering`` is "gauss-seidel" or "jacobi"; ``initial_inputs`` what the connected inputs start from:
+        "outputs", "zero" (in effect with "jacobi" only) or "iterated" (see the module docstring for both).
 
         Returns a structured array with a ``time`` field and one field per recorded scalar, named
         ``instance.variable`` (``plant.q[1]``), one row per communication point t_0 .. t_N.
@@ -744,8 +755,9 @@ class Master:
     def result_bytes(
         self, stop_time: float, step_size: float, *, start_time: float = 0.0, limits: Mapping[str, float] | None = None
     ) -> int:
-        """Bytes of the result of a :meth:`run` with these arguments: (steps + 1) rows x (recorded variables
-        + 1) floats. The run takes twice that at its end, when the structured array is made from the table."""
+        """Bytes of the result of a :meth:`run` with these arguments (``stop_time``, ``step_size``, ``start_time``,
+        ``limits`` as there): (steps + 1) rows x (recorded variables + 1) floats. The run takes twice that at its
+        end, when the structured array is made from the table."""
         rows = self._steps(stop_time, step_size, start_time) + 1
         return rows * (len(self._record_with_limits(limits)[0]) + 1) * 8
 

@@ -244,7 +244,8 @@ class Scenario:
         return run_steps(stop, self.Ts) * self.Ts
 
     def initial_state(self, robot: Robot | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(q0, q'0): joint angles from the start specification, at rest (see the module docstring)."""
+        """(q0, q'0) of ``robot`` (by default the scenario's, :attr:`Scenario.robot`): joint angles [rad], shape
+        (n,), from the start specification, at rest (see the module docstring)."""
         robot = robot or self.robot
         s, where = self.start, f"{self.source or self.name}: [start]"
         if "q_deg" in s:
@@ -302,7 +303,8 @@ class Scenario:
         return w
 
     def schedule(self, q0: np.ndarray, robot: Robot | None = None) -> Schedule:
-        """The setpoint history, starting from the controlled point at q0."""
+        """The setpoint history, starting from the controlled point of ``robot`` (by default the scenario's,
+        :attr:`Scenario.robot`) at the joint angles ``q0`` [rad], shape (n,)."""
         robot = robot or self.robot
         sp, where = self.setpoint, f"{self.source or self.name}: [setpoint]"
         k = position_size(robot)
@@ -338,7 +340,9 @@ def _check_plant_options(plant: dict, source: str) -> None:
 
 
 def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
-    """Build a :class:`Scenario` from the parsed TOML table, checking keys and types."""
+    """Build a :class:`Scenario` from ``data``, the parsed TOML table, checking keys and types. ``source`` says
+    where it came from: error messages name it, and a relative robot .toml path is taken relative to it when it
+    is a file."""
     _check_keys(data, _TOP_KEYS, source)
     for key in ("name", "robot", "stop_time", "controller", "start", "setpoint"):
         if key not in data:
@@ -405,12 +409,14 @@ def scenario_names() -> list[str]:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load a shipped scenario by name (``drrac list``) or a scenario file by path."""
+    """Load the scenario ``name_or_path``: a shipped one by name (``drrac list``), or a file by a path ending in
+    .toml."""
     return parse_scenario(*scenario_data(name_or_path))
 
 
 def scenario_data(name_or_path: str | Path) -> tuple[dict, str]:
-    """The TOML table of a shipped scenario (by name) or of a scenario file (by path), and where it came from."""
+    """The TOML table of the scenario ``name_or_path`` (a shipped one by name, or a file by a path ending in
+    .toml), and where it came from (the path, or "<name>.toml")."""
     p = Path(name_or_path)
     if p.suffix == ".toml":
         if not p.is_file():
@@ -436,8 +442,9 @@ def scenario_data(name_or_path: str | Path) -> tuple[dict, str]:
 
 
 def fmu_paths(robot: Robot, fmu_dir: str | Path | None = None, fmi: int = 2) -> dict[str, Path]:
-    """{"controller": path, "plant": path} of FMI version ``fmi``: built into fmu_dir if given (FMI 3.0:
-    fmu_dir/fmi3), else into a cache on first use."""
+    """{"controller": path, "plant": path} of the FMUs of ``robot`` in FMI version ``fmi`` (2 or 3): built into
+    ``fmu_dir`` if given (FMI 3.0: fmu_dir/fmi3), else into a cache on first use
+    (:func:`~drrac_ctrl.fmu.ensure_fmus`)."""
     from .fmu import build_fmus, ensure_fmus
 
     if fmu_dir is None:
@@ -460,8 +467,10 @@ def build_master(
 
     ``controller`` is "fmu" or "reference"; ``plant`` is "fmu", "reference" (the numpy plant, eq. 3) or
     "ideal" (q'' = q''*, eq. 5), by default the scenario's (:meth:`Scenario.default_plant`). ``fmi``: the
-    FMI version of the FMUs, 2 or 3. With ``fmu_pool`` the FMUs are the pool's (its ``paths``), extracted
-    once and their instances reused.
+    FMI version of the FMUs, 2 or 3, built into ``fmu_dir`` if given, else into a cache (:func:`fmu_paths`).
+    With ``fmu_pool`` the FMUs are the pool's (its ``paths``), extracted once and their instances reused.
+    ``robot``: the robot description the parts (FMUs included), the start and the setpoint are made for, by
+    default the scenario's (:attr:`Scenario.robot`).
     """
     plant = scenario.default_plant() if plant is None else plant
     if controller not in CONTROLLERS:
@@ -539,7 +548,9 @@ def run_scenario(
 ) -> RunResult:
     """Run ``scenario`` with ``scheme`` ("DARAC", "DRRAC", "RAC"); a diverging run ends early with ``stopped`` set.
 
-    ``controller``, ``plant``, ``fmi``, ``fmu_pool``: see :func:`build_master`. Ctrl-C raises
+    ``controller``, ``plant``, ``fmu_dir``, ``fmi``, ``fmu_pool``: see :func:`build_master`. The run ends at
+    the first sample instant at or after ``stop_time`` [s] (by default the scenario's, :meth:`Scenario.end_time`).
+    ``ordering`` and ``progress``: see :meth:`~drrac_ctrl.master.Master.run`. Ctrl-C raises
     :class:`~drrac_ctrl.master.SimulationInterrupted`, which holds the rows computed until then.
     """
     scheme = scheme.upper()
@@ -564,9 +575,10 @@ def _limits(scenario: Scenario) -> dict[str, float]:
 
 
 def run_result_bytes(scenario: Scenario, *, plant: str | None = None, stop_time: float | None = None) -> int:
-    """Bytes of the result of one :func:`run_scenario` (:meth:`~drrac_ctrl.master.Master.result_bytes`), with
-    either controller. Counted on the reference parts, which declare the FMUs' variables from the same
-    interface tables (:mod:`drrac_ctrl.interface`), so that no FMU is looked up or extracted for it."""
+    """Bytes of the result of one :func:`run_scenario` of ``scenario`` with ``plant`` and ``stop_time`` as there
+    (:meth:`~drrac_ctrl.master.Master.result_bytes`), with either controller. Counted on the reference parts,
+    which declare the FMUs' variables from the same interface tables (:mod:`drrac_ctrl.interface`), so that no
+    FMU is looked up or extracted for it."""
     plant = scenario.default_plant() if plant is None else plant
     with warnings.catch_warnings():  # about the gains: the run itself warns
         warnings.simplefilter("ignore")

@@ -120,7 +120,8 @@ class Variable:
 
 
 def expand(variables: dict[str, Variable], name: str) -> list[Variable]:
-    """The scalars a name stands for: itself, or ``name[1]`` .. ``name[n]`` when ``name`` is an array.
+    """The scalars ``name`` stands for among ``variables`` (a component's, scalar name -> Variable): itself,
+    or ``name[1]`` .. ``name[n]`` in index order when ``name`` is an array.
 
     Raises KeyError when there is neither.
     """
@@ -138,7 +139,8 @@ def expand(variables: dict[str, Variable], name: str) -> list[Variable]:
 
 
 def base_names(variables: dict[str, Variable]) -> list[str]:
-    """Scalar names and array names (``q`` for ``q[1]`` ..), for listing and for close-match suggestions."""
+    """The scalar names and array names (``q`` for ``q[1]`` ..) of ``variables`` (a component's, scalar name ->
+    Variable), each once in the order of its first element, for listing and for close-match suggestions."""
     names: dict[str, None] = {}
     for var in variables.values():
         m = _ARRAY_ELEMENT.match(var.name)
@@ -218,4 +220,5 @@ class Component(ABC):
         """Release what the component holds beyond a run (extracted files)."""
 
     def describe(self) -> str:
+        """What error messages call the component: its class and instance name."""
         return f"{type(self).__name__} {self.name!r}"

@@ -265,7 +265,8 @@ class FMUPool:
         self._closed = False
 
     def extracted(self, path: Path) -> tuple[bool, object, str]:
-        """(holds samples, model description, extraction folder) of an FMU file, extracted on first use."""
+        """(holds samples, model description, extraction folder) of the FMU file ``path``, extracted on first use
+        and kept under its resolved path until :meth:`close`."""
         key = path.resolve()
         with self._lock:
             if key not in self._extracted:
@@ -277,12 +278,16 @@ class FMUPool:
             return self._extracted[key]
 
     def take(self, key: tuple) -> _Instance | None:
+        """An idle instance given back under ``key`` (resolved FMU path, instance name, debug logging), removed
+        from the pool; None if there is none and the caller instantiates afresh."""
         with self._lock:
             idle = self._idle.get(key)
             return idle.pop() if idle else None
 
     def give(self, key: tuple, instance: _Instance) -> bool:
-        """Keep a terminated instance for the next run after resetting it; False if it was not kept."""
+        """Keep the terminated ``instance`` (FMU2Slave or FMU3Slave, its log, its FMI 2.0 callbacks or None) after
+        resetting it, for the next :meth:`take` with the same ``key`` (resolved FMU path, instance name, debug
+        logging); False if it was not kept (the reset failed or the pool is closed), and the caller frees it."""
         try:
             instance[0].reset()
         except Exception:  # refused (an instance in the error state): the caller frees it
@@ -294,6 +299,7 @@ class FMUPool:
         return True
 
     def close(self) -> None:
+        """Free the idle instances and remove the extractions; instances given back later are not kept."""
         with self._lock:
             self._closed = True
             idle, self._idle = self._idle, {}
@@ -369,6 +375,7 @@ class FMUComponent(Component):
         self._step_outputs = [ctypes.byref(b) for b in self._step_flags] + [ctypes.byref(self._last_time)]
 
     def describe(self) -> str:
+        """What error messages call the component: its instance name and FMU file name."""
         return f"FMU {self.name!r} ({self.path.name})"
 
     def port(self, variables: Sequence[Variable]) -> Port:
@@ -461,7 +468,8 @@ class FMUComponent(Component):
         return (_FMI2Calls if self.fmi == 2 else _FMI3Calls)(self).step()
 
     def failed(self, call: Callable, status: int, time: float | None) -> None:
-        """Raise FMUError if the FMI status of a bound call is worse than a warning."""
+        """Raise FMUError, naming the FMI function of the bound ``call``, the ``time`` [s] and the FMU's log, if
+        ``status``, the FMI status it returned, is worse than a warning."""
         if status > 1:
             raise FMUError(self.name, self.path.name, call.fmi_function, time, status, self.log)
 

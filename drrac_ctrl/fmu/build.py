@@ -86,13 +86,14 @@ def _version(cc: str, realpath: str, stat_key: tuple | None) -> str:
 
 
 def flags(sanitize: bool) -> tuple[list[str], list[str]]:
-    """(compile flags, link flags)."""
+    """(compile flags, link flags): CFLAGS and LDFLAGS, with SANITIZE_FLAGS added to both when ``sanitize``."""
     extra = SANITIZE_FLAGS if sanitize else []
     return [*CFLAGS, *extra], [*LDFLAGS, *extra]
 
 
 def generated_files(spec: FmuSpec, guid: str) -> dict[str, str]:
-    """Every file the generator writes into the FMU: path in the archive -> text."""
+    """Every file the generator writes into the FMU of ``spec``: path in the archive -> text. ``guid`` goes into
+    modelDescription.xml and fmu_vars.c, where the FMU compares it with the GUID it is instantiated with."""
     vars_h, vars_c = vars_c_source(spec, guid)
     return {
         "modelDescription.xml": model_description(spec, guid),
@@ -113,8 +114,8 @@ def _copied_sources(spec: FmuSpec) -> list[Path]:
 
 
 def source_hash(spec: FmuSpec, sanitize: bool = False) -> str:
-    """SHA-256 of what an FMU is made of, except the compiler: C sources, FMI headers, the generated files,
-    this module and every flag."""
+    """SHA-256 of what the FMU of ``spec`` is made of, except the compiler: C sources, FMI headers, the generated
+    files (without a GUID), this module and every flag, SANITIZE_FLAGS included with ``sanitize``."""
     h = hashlib.sha256()
     for group in flags(sanitize):
         h.update("\0".join(group).encode() + b"\0\0")
@@ -134,8 +135,8 @@ def _with_compiler(sources: str, cc: str | None) -> str:
 
 
 def content_hash(spec: FmuSpec, sanitize: bool = False) -> str:
-    """SHA-256 of everything an FMU is made of: :func:`source_hash` and, when there is a C compiler, its
-    identity (:func:`compiler_identity`). The FMU's GUID is made from it."""
+    """SHA-256 of everything the FMU of ``spec`` is made of: :func:`source_hash` (of ``spec``, ``sanitize``) and,
+    when there is a C compiler, its identity (:func:`compiler_identity`). The FMU's GUID is made from it."""
     return _with_compiler(source_hash(spec, sanitize), find_compiler())
 
 
@@ -168,7 +169,8 @@ def _platform(fmi: int) -> tuple[str, str]:
 
 
 def write_tree(spec: FmuSpec, guid: str, tree: Path) -> None:
-    """The FMU's files without its binary: sources/ (the C files and generated ones) and the XML."""
+    """Write the files of the FMU of ``spec`` without its binary into the folder ``tree`` (the archive's root):
+    sources/ (the C files and generated ones) and the XML, with ``guid`` (:func:`generated_files`)."""
     sources = tree / "sources"
     for rel in spec.sources:
         if (FMU_SRC / rel).is_file():
@@ -203,8 +205,8 @@ def _zip_atomically(tree: Path, target: Path, stamp: str) -> None:
 
 
 def fmus_dir(out_dir: str | Path, fmi: int = 2, sanitize: bool = False) -> Path:
-    """Where :func:`build_fmus` writes: out_dir for FMI 2.0, out_dir/fmi3 for FMI 3.0, each with a sanitized/
-    folder of its own."""
+    """Where :func:`build_fmus` writes for FMI version ``fmi`` (2 or 3): ``out_dir`` for FMI 2.0, out_dir/fmi3 for
+    FMI 3.0; with ``sanitize``, the sanitized/ folder in it."""
     folder = Path(out_dir) / FMI3_SUBDIR if fmi == 3 else Path(out_dir)
     return folder / SANITIZED_SUBDIR if sanitize else folder
 
@@ -212,8 +214,9 @@ def fmus_dir(out_dir: str | Path, fmi: int = 2, sanitize: bool = False) -> Path:
 def build_fmus(
     robots, out_dir: str | Path = DEFAULT_OUT, kinds=KINDS, sanitize: bool = False, fmi: int = 2
 ) -> dict[str, dict[str, Path]]:
-    """Build the controller and plant FMU (or the given kinds) of each robot (name, .toml path or plant.Robot)
-    for FMI version ``fmi`` (2 or 3) into :func:`fmus_dir` (FMI 3.0: out_dir/fmi3).
+    """Build the controller and plant FMU (or those of ``kinds``, among KINDS) of each of ``robots`` (built-in
+    names, .toml paths or plant.Robot) for FMI version ``fmi`` (2 or 3) into :func:`fmus_dir` of ``out_dir``
+    (FMI 3.0: out_dir/fmi3; by default DEFAULT_OUT, build/fmu in a source checkout).
 
     Returns {robot name: {"controller": path, "plant": path}}. An FMU whose content hash (its GUID) is
     unchanged is not rebuilt; without a C compiler one made from the same sources is kept. The C files that

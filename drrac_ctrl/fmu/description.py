@@ -53,7 +53,8 @@ def _categories_and_experiment(root: ET.Element, spec: FmuSpec) -> None:
 
 
 def model_description(spec: FmuSpec, guid: str) -> str:
-    """modelDescription.xml of spec, in its FMI version."""
+    """modelDescription.xml of ``spec``, in its FMI version, with ``guid`` (FMI 2.0: guid, FMI 3.0:
+    instantiationToken)."""
     return _fmi3_description(spec, guid) if spec.fmi == 3 else _fmi2_description(spec, guid)
 
 
@@ -159,7 +160,8 @@ def _fmi2_description(spec: FmuSpec, guid: str) -> str:
 
 
 def event_indicator_descriptions(spec: FmuSpec) -> list[str]:
-    """What each Model Exchange event indicator z[k] watches (core/plant.h orders them)."""
+    """What each Model Exchange event indicator z[k] of the FMU of ``spec`` watches (core/plant.h orders them);
+    none for a controller."""
     n = spec.robot.n if spec.n_event_indicators else 0
     friction = (
         "the velocity of slipping joint {j}, or the torque holding stuck joint {j} below its upper Coulomb level",
@@ -285,7 +287,7 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
 
 
 def build_description(spec: FmuSpec) -> str:
-    """sources/buildDescription.xml: the same source list, for importers that read it."""
+    """sources/buildDescription.xml of ``spec``: the C files of its binary, for importers that read it."""
     files = "".join(f'      <SourceFile name="{f}"/>\n' for f in spec.sources if f.endswith(".c"))
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'

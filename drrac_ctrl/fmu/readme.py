@@ -120,6 +120,9 @@ def update(text: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Rewrite the generated section of the README whose path is the one item of ``argv`` (the command-line
+    arguments after the program's name; None: sys.argv[1:]). Returns the exit status: 0, or 2 (after printing the
+    usage) unless there is exactly one argument."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1:
         print("usage: python -m drrac_ctrl.fmu.readme README.md", file=sys.stderr)
