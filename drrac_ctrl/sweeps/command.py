@@ -23,6 +23,27 @@ def sweep_command(
     progress: bool,
     fmi: int = 2,
 ) -> int:
+    """``drrac sweep``: run a sweep, print its summary per scheme, write DIR/summary.md and the plots beside the
+    table, and return the exit status (``SWEEP_EPILOG`` of :mod:`drrac_ctrl.cli`).
+
+    Parameters
+    ----------
+    spec
+        A shipped sweep's name or a sweep file's path (:func:`~drrac_ctrl.sweeps.spec.load_sweep`).
+    workers
+        Worker processes of the local cluster; None: one per core.
+    scheduler
+        Address (tcp://HOST:PORT) of an existing cluster's scheduler to run on instead; None: a local cluster.
+    out
+        Output folder DIR, checked to be writable before anything runs; None: results/NAME.
+    resume
+        Go on with the sweep whose table is in DIR, running only its missing runs; without it DIR must hold
+        no results.
+    progress
+        Show the progress on stderr: a bar on a terminal, else a line every 10 s.
+    fmi
+        FMI version of the FMUs, 2 or 3.
+    """
     sweep = load_sweep(spec)
     out = out if out is not None else Path("results") / sweep.name
     _check_output(out, "--out", folder=True)

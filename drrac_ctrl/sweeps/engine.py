@@ -149,12 +149,16 @@ class Progress:
             self.bar = tqdm(total=total, initial=done, unit="run", file=self.stream, desc="sweep", smoothing=0.1)
 
     def line(self) -> str:
+        """The progress as one line: runs done of the total, the rate of the runs made since this bar started
+        (not those resumed), the time so far and the estimated time left ("?" before the first run)."""
         elapsed = time.monotonic() - self.t0
         rate = (self.done - self.start_done) / elapsed if elapsed > 0 else 0.0
         eta = _duration((self.total - self.done) / rate) if rate > 0 else "?"
         return f"sweep: {self.done}/{self.total} runs, {rate:.2f} runs/s, {_duration(elapsed)} so far, ETA {eta}"
 
     def update(self) -> None:
+        """Count one more run done: advance the bar, or (enabled, no terminal) print :meth:`line` when ``every``
+        seconds have passed since the last line (or the start)."""
         self.done += 1
         if self.bar is not None:
             self.bar.update(1)
@@ -163,6 +167,7 @@ class Progress:
             print(self.line(), file=self.stream, flush=True)
 
     def close(self) -> None:
+        """Close the bar and, if enabled, print the final :meth:`line`."""
         if self.bar is not None:
             self.bar.close()
         if self.enabled:
@@ -195,10 +200,31 @@ def run_sweep(
     fmi: int = 2,
     log: Callable[[str], None] | None = None,
 ) -> SweepOutcome:
-    """Run every run of ``sweep`` not yet in ``out``/results.csv (with ``resume``; without it the folder must
-    hold no results), on a local cluster of ``workers`` processes (default: one per core) or on the cluster
-    whose scheduler is at ``scheduler`` (tcp://HOST:PORT), with the FMUs of FMI version ``fmi``. Writes
-    out/results.csv and out/results.parquet; ``log`` takes the line saying what runs where (default: stderr)."""
+    """Run every run of ``sweep`` not yet in out/results.csv, appending each row as its run ends; write
+    out/results.parquet of the rows there are (also when interrupted: :class:`SweepInterrupted`) and, once every
+    run has its row, rewrite results.csv in run order. A malformed request raises
+    :class:`~drrac_ctrl.sweeps.spec.SweepError`.
+
+    Parameters
+    ----------
+    sweep
+        The parsed sweep (:func:`~drrac_ctrl.sweeps.spec.load_sweep`).
+    out
+        Output folder, created if need be.
+    workers
+        Worker processes (>= 1) of the local cluster; None: one per core. Not with ``scheduler``.
+    scheduler
+        Address (tcp://HOST:PORT) of an existing cluster's scheduler; None: a local cluster.
+    resume
+        Go on with the table in ``out``, running only the runs not in it; without it ``out`` must hold no
+        results. A table with runs this sweep does not make is refused.
+    progress
+        Show the progress on stderr (:class:`Progress`).
+    fmi
+        FMI version of the FMUs, 2 or 3.
+    log
+        Takes the line saying how many runs run where; None: printed on stderr.
+    """
     if scheduler is not None and workers is not None:
         raise SweepError("--workers sizes the local cluster; an existing cluster (--scheduler) has its own workers")
     if workers is not None and workers < 1:

@@ -53,7 +53,11 @@ def _groups(rows: list[dict[str, Any]]) -> list[tuple[str, list[dict[str, Any]]]
 def summary_tables(rows: list[dict[str, Any]], schemes: tuple[str, ...], markdown: bool = False) -> str:
     """One table per group (all runs, each target region), a row per metric and a column per scheme:
     ``median [p10, p90]`` over the runs that have the metric (none: "-"), after the counts of runs, runs
-    stopped early (diverged), runs that raised and runs within 1 cm of the target at the end."""
+    stopped early (diverged), runs that raised and runs within 1 cm of the target at the end.
+
+    ``rows`` are the table's rows (column -> value, as :func:`~drrac_ctrl.sweeps.engine.run_sweep` gives them),
+    ``schemes`` the columns in their order; ``markdown`` gives Markdown tables and the note as a paragraph
+    (summary.md), else aligned plain text with the note wrapped at 100 characters."""
     out = []
     for title, group in _groups(rows):
         by = {s: [r for r in group if r["scheme"] == s] for s in schemes}
@@ -90,8 +94,11 @@ def summary_tables(rows: list[dict[str, Any]], schemes: tuple[str, ...], markdow
 
 
 def plot_sweep(rows: list[dict[str, Any]], schemes: tuple[str, ...], out: Path, title: str) -> list[Path]:
-    """out/distributions.png (final error and passes per scheme) and out/error-vs-distance.png (final error
-    against the target's distance from the boundary, one panel per scheme; only when the robot has a model)."""
+    """Plot the ``rows`` of a sweep's table that did not raise and return the files written into the folder
+    ``out``: out/distributions.png (final error and passes per scheme) and out/error-vs-distance.png (final
+    error against the target's distance from the boundary, one panel per scheme; only when the robot has a
+    model). ``schemes`` are the schemes drawn, in this order; ``title`` (the sweep's name) begins each figure's
+    title."""
     from ..plots import _COLORS, plt
 
     color = {s: _COLORS.get(s, f"C{i + 3}") for i, s in enumerate(schemes)}

@@ -97,7 +97,9 @@ class Draw:
     space: Workspace | None = None  # of a region draw
 
     def value(self, rng: np.random.Generator, sample: int) -> Any:
-        """The draw of sample ``sample`` (plain Python values, as TOML would give them)."""
+        """The draw of sample ``sample`` (plain Python values, as TOML would give them) from ``rng``, the
+        generator of this key and sample (:meth:`Sweep.runs` seeds it). ``sample`` also picks a region draw's
+        region, ``region[sample % len(region)]``."""
         o = self.options
         if self.kind == "choice":
             return o["choice"][int(rng.integers(len(o["choice"])))]
@@ -325,7 +327,10 @@ def _draw(key: str, spec: Any, robot: Robot, where: str) -> Draw:
 
 
 def parse_sweep(data: dict, source: str = "<dict>", folder: Path | None = None) -> Sweep:
-    """A :class:`Sweep` from a parsed sweep table; the base scenario path is relative to ``folder``."""
+    """A :class:`Sweep` from ``data``, a sweep file's table as TOML parses it (module docstring), checked key by
+    key; a :class:`SweepError` names the key to fix. ``source`` is the file named in the messages, whose stem is
+    the default name. A base scenario given as a relative .toml path is taken relative to ``folder`` (the
+    file's), or to the working folder when ``folder`` is None."""
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
         raise SweepError(f"{source}: unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}")
@@ -410,7 +415,8 @@ def sweep_names() -> list[str]:
 
 
 def load_sweep(name_or_path: str | Path) -> Sweep:
-    """Load a shipped sweep by name or a sweep file by path."""
+    """Load a shipped sweep by name (:func:`sweep_names`) or a sweep file by path (``name_or_path`` ending in
+    .toml), whose base scenario path is relative to the file's folder."""
     p = Path(name_or_path)
     if p.suffix == ".toml":
         if not p.is_file():

@@ -56,7 +56,7 @@ def _kind(values: list) -> str:
     return STR
 
 
-def param_columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
+def _param_columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
     """The columns of the varied keys: one per number, ``key[i]`` per element of a vector."""
     cols = []
     for key in sweep.varied:
@@ -73,6 +73,8 @@ def param_columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
 
 
 def params_row(run: Run) -> dict[str, Any]:
+    """The cells that say which run ``run`` is: ``run``, ``run_id``, ``scheme``, ``sample`` and the varied keys'
+    values, a vector spread over ``key[1]``, ``key[2]`` ..."""
     row: dict[str, Any] = {"run": run.index, "run_id": run.run_id, "scheme": run.scheme, "sample": run.sample}
     for key, value in run.params.items():
         if isinstance(value, list):
@@ -83,7 +85,8 @@ def params_row(run: Run) -> dict[str, Any]:
 
 
 def columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
-    """Every column of the sweep's table (module docstring)."""
+    """Every column of the table of ``sweep`` (module docstring); its expansion ``runs`` (:meth:`Sweep.runs`)
+    gives the kind of each varied key's column and the length of a vector key."""
     n = sweep.robot.n
     head = [Column("run", INT), Column("run_id", STR), Column("scheme", STR), Column("sample", INT)]
     metrics = [
@@ -108,7 +111,7 @@ def columns(sweep: Sweep, runs: list[Run]) -> list[Column]:
         Column("warning", STR),
         Column("error", STR),
     ]
-    return head + param_columns(sweep, runs) + metrics + tail
+    return head + _param_columns(sweep, runs) + metrics + tail
 
 
 def _one_line(text: str) -> str:
@@ -116,13 +119,15 @@ def _one_line(text: str) -> str:
 
 
 def error_text(e: BaseException) -> str:
-    """An exception as one line: its type and message (the FMU log lines joined with ' | ')."""
+    """The exception ``e`` as one line: its type and message (the FMU log lines joined with ' | ')."""
     return _one_line(f"{type(e).__name__}: {e}")
 
 
 def run_metrics(scenario: Scenario, scheme: str, pool: FMUPool | None = None) -> dict[str, Any]:
-    """Run one scenario with one scheme (:func:`~drrac_ctrl.scenario.run_scenario`) and return its metrics
-    (the columns from ``t_end`` on); what the run raises is returned as its ``error``, never raised."""
+    """Run ``scenario`` with ``scheme`` (:func:`~drrac_ctrl.scenario.run_scenario`: the controller FMU, the
+    scenario's plant) and return its metrics (the columns from ``t_end`` on); what the run raises is returned
+    as its ``error``, never raised. The FMUs come from ``pool``, their instances reused from run to run (a
+    worker's :class:`~drrac_ctrl.components.FMUPool`); None: fresh instances of the cached FMUs."""
     t0, cpu0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {}
     with warnings.catch_warnings(record=True) as caught:
@@ -155,7 +160,9 @@ def run_metrics(scenario: Scenario, scheme: str, pool: FMUPool | None = None) ->
 
 
 def target_columns(sweep: Sweep, scenario: Scenario) -> dict[str, Any]:
-    """``target_distance`` and ``target_region`` of a run's target, where the robot has a workspace model."""
+    """``target_distance`` and ``target_region`` of the target of a run's ``scenario``, measured against the
+    workspace model of ``sweep`` (:meth:`Sweep.workspace`); empty without a model or when the start is out of
+    reach."""
     space = sweep.workspace()
     if space is None:
         return {}
@@ -167,7 +174,8 @@ def target_columns(sweep: Sweep, scenario: Scenario) -> dict[str, Any]:
 
 
 def excess(row: dict[str, Any]) -> float | None:
-    """The final position error beyond the least possible one, max(target_distance, 0)."""
+    """The final position error of a table ``row`` beyond the least possible one, max(target_distance, 0);
+    None when the row lacks either."""
     if row.get("final_pos_err") is None or row.get("target_distance") is None:
         return None
     return row["final_pos_err"] - max(row["target_distance"], 0.0)
@@ -201,7 +209,7 @@ def _parse(text: str, kind: str, where: str) -> Any:
 
 
 class ResultsCSV:
-    """DIR/results.csv, appended one line per finished run; :meth:`open` reads back what an earlier
+    """DIR/results.csv, appended one line per finished run; :meth:`read` reads back what an earlier
     (perhaps interrupted) sweep wrote."""
 
     def __init__(self, path: Path, cols: list[Column]):
@@ -236,6 +244,9 @@ class ResultsCSV:
         return rows
 
     def append(self, row: dict[str, Any]) -> None:
+        """Append ``row`` (column name -> value; a column it lacks is left empty) as one line and flush it; the
+        file is opened on the first append, and the header written if it is new or empty. A KeyError names
+        keys that are not columns."""
         if self._file is None:
             new = not self.path.exists() or self.path.stat().st_size == 0
             self._file = self.path.open("a", newline="")
@@ -248,13 +259,16 @@ class ResultsCSV:
         self._file.flush()
 
     def close(self) -> None:
+        """Close the file (if open); a later :meth:`append` opens it again."""
         if self._file is not None:
             self._file.close()
             self._file = None
 
 
 def write_parquet(rows: Iterable[dict[str, Any]], cols: list[Column], path: Path) -> Path:
-    """The rows as a Parquet file (written beside and then moved into place, so a reader never sees half)."""
+    """Write ``rows`` (column name -> value; a column a row lacks is null) as the Parquet file ``path``, typed
+    by ``cols``, and return the path. The file is written beside and then moved into place, so a reader never
+    sees half of it."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
