@@ -99,6 +99,8 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``drrac``: its options and the subcommands list, run, build, export-ssp, gains and
+    sweep, each with its help."""
     parser = argparse.ArgumentParser(
         prog="drrac",
         description="Damped-rate resolved-acceleration control (DRRAC) of robot arms near singularities: "
@@ -587,7 +589,10 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``drrac`` command; returns the exit status (``RUN_EPILOG``)."""
+    """Entry point of the ``drrac`` command: run the command line ``argv`` (the arguments after the program
+    name; None: ``sys.argv[1:]``) and return its exit status (``RUN_EPILOG``, ``SWEEP_EPILOG``). A ValueError,
+    RuntimeError, OSError or MemoryError is printed on stderr as one line and returned as EXIT_ERROR; a
+    malformed command line exits (SystemExit) with status 2, as argparse does."""
     args = build_parser().parse_args(argv)
     warnings.showwarning = _show_warning
     try:

@@ -34,11 +34,13 @@ def columns(result: np.ndarray, name: str) -> np.ndarray:
 
 
 def write_csv(result: np.ndarray, path: str | Path, units: Mapping[str, str] | None = None) -> Path:
-    """Write a result as CSV: a header of field names, then one row per communication point.
+    """Write ``result`` (a structured array as :meth:`~drrac_ctrl.master.Master.run` returns it, one row per
+    communication point) as CSV to ``path`` (its folder created if need be), and return the path.
 
-    A field with a unit in ``units`` (field -> unit, as :meth:`~drrac_ctrl.master.Master.units` gives them)
-    is headed ``name [unit]``, e.g. ``plant.q[1] [rad]``. Reals are written with 17 significant digits,
-    so that reading the file back gives the same numbers.
+    The header holds the field names; a field with a unit in ``units`` (field -> unit, as
+    :meth:`~drrac_ctrl.master.Master.units` gives them; None: no units) is headed ``name [unit]``, e.g.
+    ``plant.q[1] [rad]``. Reals are written with 17 significant digits, so that reading the file back gives the
+    same numbers.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -63,7 +65,8 @@ def _header(path: str | Path, row: list[str] | None) -> list[tuple[str, str]]:
 
 
 def read_csv(path: str | Path) -> np.ndarray:
-    """Read a CSV written by :func:`write_csv` back as a structured array of floats (units: :func:`csv_units`)."""
+    """Read the CSV at ``path``, written by :func:`write_csv`, back as a structured array of floats, one field per
+    column named without its unit (the units: :func:`csv_units`)."""
     with Path(path).open(newline="") as f:
         rows = list(csv.reader(f))
     names, body = [name for name, _ in _header(path, rows[0] if rows else None)], rows[1:]
@@ -76,7 +79,8 @@ def read_csv(path: str | Path) -> np.ndarray:
 
 
 def csv_units(path: str | Path) -> dict[str, str]:
-    """{field: unit} of the columns of a CSV written by :func:`write_csv` that carry a unit."""
+    """{field: unit} of the columns that carry a unit in the header of the CSV at ``path`` (written by
+    :func:`write_csv`)."""
     with Path(path).open(newline="") as f:
         header = next(csv.reader(f), None)
     return {name: unit for name, unit in _header(path, header) if unit}
@@ -115,7 +119,7 @@ def available_memory() -> int | None:
 
 
 def size_text(n_bytes: float) -> str:
-    """A byte count for people: 82.0 GiB, 512 MiB."""
+    """``n_bytes`` for people, in binary units with one decimal: 82.0 GiB, 512.0 MiB (below 1 KiB: 12 B)."""
     for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if n_bytes >= size:
             return f"{n_bytes / size:.1f} {unit}"

@@ -68,7 +68,24 @@ def _xml(root: ET.Element) -> bytes:
 def system_description(
     master: Master, name: str, stop_time: float, step_size: float, sources: dict[str, str], description: str = ""
 ) -> tuple[bytes, bytes]:
-    """(SystemStructure.ssd, parameters.ssv) of a master whose components are all FMUs."""
+    """(SystemStructure.ssd, parameters.ssv), the XML documents of a master whose components are all FMUs.
+
+    Parameters
+    ----------
+    master
+        The co-simulation: its components become the SSD's, its connections and recorded outputs their
+        connectors, its start values (:meth:`~drrac_ctrl.master.Master.start_values`) the parameter set.
+    name
+        Name of the system structure (and, with ``-parameters`` appended, of the parameter set).
+    stop_time
+        Stop time [s] of the DefaultExperiment.
+    step_size
+        Communication step [s] of the fixed-step annotation: the sampling period.
+    sources
+        Component name -> path of its FMU inside the archive, e.g. ``resources/DRRAC_puma560.fmu``.
+    description
+        The system's description attribute (default: empty).
+    """
     ET.register_namespace("ssd", NS["ssd"])
     root = ET.Element(_q("ssd", "SystemStructureDescription"), version="1.0", name=name)
     system = ET.SubElement(root, _q("ssd", "System"), name="drrac", description=description)
@@ -135,7 +152,24 @@ def export_ssp(
     stop_time: float | None = None,
     fmu_dir: str | Path | None = None,
 ) -> Path:
-    """Write the scenario with ``scheme`` as an SSP 1.0 archive of its controller and plant FMUs."""
+    """Write ``scenario`` as an SSP 1.0 archive of its controller and plant FMUs to ``path``; return the path.
+
+    Parameters
+    ----------
+    scenario
+        A scenario with step setpoints only (a moving setpoint needs a Python component, which an SSP cannot
+        hold: :class:`~drrac_ctrl.scenario.ScenarioError`); its plant is the FMU even where the scenario runs
+        with ideal computed torque.
+    path
+        The archive (.ssp) to write; its folder is created if need be.
+    scheme
+        The controller's scheme, one of :data:`~drrac_ctrl.laws.SCHEMES` in any case (default: DRRAC).
+    stop_time
+        Stop time [s] of the default experiment, rounded up to a whole number of sampling periods (default: the
+        scenario's).
+    fmu_dir
+        Where the FMI 2.0 FMUs are built or found; None: the cache ``drrac run`` uses.
+    """
     stop = scenario.end_time(stop_time)
     m = build_master(scenario, scheme.upper(), controller="fmu", plant="fmu", fmu_dir=fmu_dir)
     try:
@@ -168,7 +202,8 @@ def export_ssp(
 
 
 def experiment(path: str | Path) -> tuple[float, float, float]:
-    """(start time, stop time, step size) stored in an archive written by :func:`export_ssp`."""
+    """(start time, stop time, step size) [s] stored in the archive at ``path``, written by :func:`export_ssp`;
+    a ValueError when its DefaultExperiment lacks the step size annotation."""
     with zipfile.ZipFile(path) as z:
         root = ET.fromstring(z.read("SystemStructure.ssd"))
     exp = root.find("ssd:DefaultExperiment", NS)
@@ -180,7 +215,9 @@ def experiment(path: str | Path) -> tuple[float, float, float]:
 
 
 def run_ssp(path: str | Path, *, stop_time: float | None = None) -> np.ndarray:
-    """Simulate an archive from :func:`export_ssp` with FMPy's ``simulate_ssp`` (see the module docstring).
+    """Simulate the archive at ``path``, written by :func:`export_ssp`, with FMPy's ``simulate_ssp`` (see the
+    module docstring), from its start to ``stop_time`` [s] (default: its stop time), rounded to the nearest whole
+    number of steps.
 
     Returns FMPy's result unchanged: row i is labelled t_i = i h and holds the connector values after the
     step from t_i, i.e. the controller's sample i and the plant's state at t_(i+1).
