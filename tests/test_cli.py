@@ -43,6 +43,7 @@ def test_list_names_every_scenario_with_its_figures():
         assert figures in line
 
 
+@pytest.mark.slow
 def test_run_writes_summary_csv_and_plot(tmp_path):
     proc = drrac(
         "run",
@@ -90,6 +91,7 @@ def test_run_writes_summary_csv_and_plot(tmp_path):
     assert read_csv(tmp_path / "out-DRRAC.csv")["time"][-1] == pytest.approx(0.05)
 
 
+@pytest.mark.slow
 def test_the_plot_puts_every_scheme_side_by_side(tmp_path):
     """Four schemes: four columns, each as wide as the two of a two-scheme figure (PNG header: the width)."""
     widths = {}
@@ -154,6 +156,7 @@ def test_build_writes_both_fmus(tmp_path):
             assert "modelDescription.xml" in z.namelist()
 
 
+@pytest.mark.slow
 def test_build_both_versions_and_run_on_either(tmp_path):
     """`drrac build --fmi 2 --fmi 3` writes FMI 3.0 beside FMI 2.0; `drrac run --fmi 3` on them writes the CSV
     of the FMI 2.0 run, byte for byte."""
@@ -188,6 +191,7 @@ def test_build_both_versions_and_run_on_either(tmp_path):
     assert csv["3"].read_bytes() == csv["2"].read_bytes()
 
 
+@pytest.mark.slow
 def test_export_ssp(tmp_path):
     target = tmp_path / "exp3.ssp"
     drrac("export-ssp", "puma-exp3", str(target), "--scheme", "darac", "--stop-time", "1")
@@ -340,6 +344,7 @@ def test_a_run_too_large_for_memory_is_refused_up_front(tmp_path):
     assert "use --stop-time " in proc.stderr and "or one scheme at a time" in proc.stderr
 
 
+@pytest.mark.slow
 def test_the_summary_fits_100_columns_and_says_what_it_measures():
     from drrac_ctrl.laws import SCHEMES
     from drrac_ctrl.scenario import load_scenario, run_scenario, scenario_names
@@ -412,6 +417,7 @@ def test_ctrl_c_keeps_the_finished_runs_and_the_rows_so_far(tmp_path, monkeypatc
         np.testing.assert_array_equal(partial[name], full[name][:121].astype(float))
 
 
+@pytest.mark.slow
 def test_sigint_to_a_running_command_exits_130_with_the_csv_so_far(tmp_path):
     """A real SIGINT, sent once the progress bar (stderr on a terminal) shows the run is under way."""
     import fcntl

@@ -49,6 +49,8 @@ from drrac_ctrl.fmu import DEFAULT_OUT
 from drrac_ctrl.master import Master, SimulationStopped
 from drrac_ctrl.scenario import build_master, load_scenario
 
+pytestmark = pytest.mark.slow  # whole experiments and external tools
+
 TOL = 1e-9
 SCHEME = "DRRAC"  # libcosim cannot set the scheme enumeration; DRRAC is its start value
 

@@ -241,6 +241,7 @@ def _vrs(b: Fmu3, *names: str):
 # ---- the master and the scenarios on either version ----
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_every_paper_scenario_runs_alike_in_fmi2_and_fmi3(name):
     """`drrac run NAME --fmi 3` gives the rows of `drrac run NAME`, bit for bit, for each of the scenario's

@@ -138,6 +138,7 @@ def test_the_compiler_is_asked_once_and_a_cache_hit_needs_none(tmp_path, monkeyp
         ensure_fmus(heavier)
 
 
+@pytest.mark.slow
 def test_sanitized_fmus_are_kept_apart(tmp_path):
     run = subprocess.run(
         [sys.executable, str(ROOT / "build_fmu.py"), "--robot", "two_link", "--out", str(tmp_path), "--sanitize"],
@@ -424,6 +425,7 @@ def test_binaries_have_no_mutable_global_state(tmp_path):
             assert not writable, f"{path.name} has mutable static data: {writable}"
 
 
+@pytest.mark.slow
 def test_command_line(tmp_path):
     custom = tmp_path / "arm.toml"
     custom.write_text((plant.robot.ROBOTS_DIR / "two_link.toml").read_text().replace('"TwoLinkArm"', '"MyArm"'))

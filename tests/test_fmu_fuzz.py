@@ -23,6 +23,8 @@ from fmu_support import fmus
 
 from drrac_ctrl.fmu import DEFAULT_OUT, SANITIZE_FLAGS, SANITIZED_SUBDIR, build_fmus, compiler, fmi_headers_dir
 
+pytestmark = pytest.mark.slow  # whole experiments and external tools
+
 DRIVERS = {fmi: Path(__file__).parent / "fuzz" / f"fmi{fmi}_fuzz.c" for fmi in (2, 3)}
 SEQUENCES = int(os.environ.get("DRRAC_FUZZ_SEQUENCES", "2000"))
 SEED = int(os.environ.get("DRRAC_FUZZ_SEED", "20250101"), 0)

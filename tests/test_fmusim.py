@@ -23,6 +23,8 @@ import plant
 from drrac_ctrl.fmu import build_fmus
 from plant.dynamics import bias, gravity_torque, kinetic_energy, mass_matrix, potential_energy
 
+pytestmark = pytest.mark.slow  # whole experiments and external tools
+
 Columns = dict[str, np.ndarray]  # fmusim's CSV by column name; FMPy's structured result reads alike
 
 RTOL = 1e-8  # both integrators for the comparison: CVODE BDF, atol = rtol (nominals 1), global error ~100 rtol

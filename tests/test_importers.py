@@ -44,6 +44,8 @@ from importers import (
 from plant.dynamics import forward_dynamics
 from plant.simulate import rk4_step
 
+pytestmark = pytest.mark.slow  # whole experiments and external tools
+
 STOP = 10.0
 PAPER_STEP = {"Puma560": 0.003, "TwoLinkArm": 0.005}  # the paper's sampling periods (Sections 3.3 and 5)
 # The UR5e and the Panda run once per importer, to keep the run short: on the default step, but the checker on

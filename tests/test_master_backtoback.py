@@ -27,6 +27,7 @@ def compare(name: str, scheme: str, stop_time: float | None = None) -> tuple[np.
     return fmu, ref, {"q": dq, "qd": dqd, "tau": dtau}
 
 
+@pytest.mark.slow
 def test_whole_drrac_experiment_fmu_equals_reference():
     """puma-exp3 (pose task, SVD of the 6 x 6 Jacobian, speed constraint, approach to q5 = 0), all 6 s."""
     fmu, ref, d = compare("puma-exp3", "DRRAC")
@@ -36,6 +37,7 @@ def test_whole_drrac_experiment_fmu_equals_reference():
         np.testing.assert_allclose(fmu[field], ref[field], rtol=1e-8, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_darac_fluctuation_amplifies_rounding_but_stays_within_tolerance():
     """puma-exp2 with DARAC: joint 1 swings through the boundary from t = 0.8 s; differences of the
     order of the rounding error start to grow only then, and stay far below 1e-8 over 4 s."""

@@ -64,6 +64,7 @@ def null_gradient(q: np.ndarray) -> float:
     return float(self_motion(q) @ (CENTRE - q))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scheme", ["DARAC", "DRRAC"])
 def test_panda_holds_its_pose_while_the_posture_task_moves_the_elbow(scheme):
     """Holding the start pose with the posture task on, the flange stays put (errors below 0.1 mm, 0.01 deg)
@@ -82,6 +83,7 @@ def test_panda_holds_its_pose_while_the_posture_task_moves_the_elbow(scheme):
     assert np.abs(off["q"] - START).max() < 1e-12
 
 
+@pytest.mark.slow
 def test_a_self_motion_velocity_is_kept_by_darac_removed_by_drrac_and_steered_by_the_posture_task():
     """Released holding the start pose with a pure self-motion velocity (0.5 rad/s along v_n): DARAC keeps it
     turning (the elbow still moves after 1 s), DRRAC stops it within the first sample, and with the posture

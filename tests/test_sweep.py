@@ -20,6 +20,8 @@ from drrac_ctrl.sweeps import SweepError, load_sweep
 from drrac_ctrl.sweeps.engine import run_sweep
 from drrac_ctrl.sweeps.table import ResultsCSV, columns
 
+pytestmark = pytest.mark.slow  # whole experiments and external tools
+
 distributed = pytest.importorskip("distributed")
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -152,7 +154,7 @@ def test_fmi3_fmus_are_shipped_and_a_failing_run_is_a_row_with_its_error(cluster
 
 
 def test_a_worker_killed_mid_sweep_loses_no_row(cluster, tmp_path):
-    spec, out = spec_file(tmp_path, stop=0.8), tmp_path / "out"
+    spec, out = spec_file(tmp_path, stop=4.0), tmp_path / "out"  # runs long enough to be caught mid-sweep
     with distributed.Client(cluster) as client:
         proc = sweep_cli(str(spec), "--scheduler", cluster, "--out", str(out))
         done = wait_for_rows(out / "results.csv", 3, proc)
@@ -167,7 +169,7 @@ def test_a_worker_killed_mid_sweep_loses_no_row(cluster, tmp_path):
 
 
 def test_resume_after_an_interruption_runs_only_what_is_missing(cluster, tmp_path):
-    spec, out = spec_file(tmp_path, stop=0.8), tmp_path / "out"
+    spec, out = spec_file(tmp_path, stop=4.0), tmp_path / "out"  # runs long enough to be caught mid-sweep
     proc = sweep_cli(str(spec), "--scheduler", cluster, "--out", str(out))
     wait_for_rows(out / "results.csv", 4, proc)
     proc.send_signal(signal.SIGINT)
