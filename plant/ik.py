@@ -38,7 +38,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .kinematics import jacobian, link_frames, tool_pose
 from .robot import Robot
@@ -237,6 +236,7 @@ def numeric_ik(
     if q0.shape != (robot.n,) or not np.all(np.isfinite(q0)):
         raise ValueError(f"seed must be {robot.n} finite joint angles [rad], got {seed!r}")
     rows = list(range(k)) + ([3, 4, 5] if R_d is not None else [])
+    from scipy.spatial.transform import Rotation  # here: importing it costs a quarter of a second
 
     def error(q: np.ndarray) -> np.ndarray:
         T = tool_pose(robot, q)
