@@ -15,6 +15,7 @@ section (``python -m drrac_ctrl.fmu.readme``). Value reference = position in the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -294,8 +295,10 @@ def _axis(i: int, size: int) -> str:
     return ("wxyz" if size == 4 else "xyz")[i] if i < (4 if size == 4 else 3) else str(i + 1)
 
 
-def expand(rows: Sequence[Row], robot: Robot) -> list[Scalar]:
-    """The scalar variables of ``rows`` for ``robot``, in order."""
+def expand(rows: Sequence[Row], robot: Robot, *, starts: bool = True) -> list[Scalar]:
+    """The scalar variables of ``rows`` for ``robot``, in order. With ``starts`` False the start values a row
+    computes from the robot (a ``robot_default``: the joint inertias take half a second) are NaN, for counting
+    variables."""
     present = [row for row in rows if row.present is None or row.present(robot)]
     by_name = {row.name: row for row in present}
 
@@ -321,9 +324,12 @@ def expand(rows: Sequence[Row], robot: Robot) -> list[Scalar]:
     for row in present:
         items = row.items(robot) if callable(row.items) else row.items
         size = size_of(row.size, robot)
-        starts = tuple(float(x) for x in row.start(robot)) if callable(row.start) else row.start
+        if callable(row.start):
+            values = tuple(float(x) for x in row.start(robot)) if starts else (math.nan,) * (size or 1)
+        else:
+            values = row.start
         for i in elements(row):
-            start = starts[i] if isinstance(starts, tuple) else starts
+            start = values[i] if isinstance(values, tuple) else values
             lo, hi = row.min, row.max
             if items is not None:  # values 1..len(items); a default item the robot lacks starts at 1
                 start = items.index(start) + 1 if start in items else 1
@@ -353,6 +359,6 @@ def expand(rows: Sequence[Row], robot: Robot) -> list[Scalar]:
     return out
 
 
-def variables(kind: str, robot: Robot) -> list[Scalar]:
-    """The interface of the ``kind`` ("controller" or "plant") FMU of ``robot``."""
-    return expand(TABLES[kind], robot)
+def variables(kind: str, robot: Robot, *, starts: bool = True) -> list[Scalar]:
+    """The interface of the ``kind`` ("controller" or "plant") FMU of ``robot``; ``starts`` as in :func:`expand`."""
+    return expand(TABLES[kind], robot, starts=starts)

@@ -462,6 +462,7 @@ def build_master(
     robot: Robot | None = None,
     fmi: int = 2,
     fmu_pool: FMUPool | None = None,
+    starts: bool = True,
 ) -> Master:
     """The co-simulation of ``scenario`` with ``scheme``.
 
@@ -470,7 +471,8 @@ def build_master(
     FMI version of the FMUs, 2 or 3, built into ``fmu_dir`` if given, else into a cache (:func:`fmu_paths`).
     With ``fmu_pool`` the FMUs are the pool's (its ``paths``), extracted once and their instances reused.
     ``robot``: the robot description the parts (FMUs included), the start and the setpoint are made for, by
-    default the scenario's (:attr:`Scenario.robot`).
+    default the scenario's (:attr:`Scenario.robot`). With ``starts`` False the reference parts' start values
+    computed from the robot are NaN: a master to count its result (:func:`run_result_bytes`), not to run.
     """
     plant = scenario.default_plant() if plant is None else plant
     if controller not in CONTROLLERS:
@@ -489,11 +491,11 @@ def build_master(
         check_controller_gains(robot, ControllerParams(scheme=scheme, **scenario.controller))
         m.add_fmu("controller", paths["controller"], pool=fmu_pool)
     else:
-        m.add(ReferenceController("controller", robot))
+        m.add(ReferenceController("controller", robot, starts=starts))
     if plant == "fmu":
         m.add_fmu("plant", paths["plant"], pool=fmu_pool)
     elif plant == "reference":
-        m.add(ReferencePlant("plant", robot))
+        m.add(ReferencePlant("plant", robot, starts=starts))
     else:
         m.add(IdealPlant("plant", robot))
     m.connect("plant.q", "controller.q")
@@ -583,7 +585,11 @@ def run_result_bytes(scenario: Scenario, *, plant: str | None = None, stop_time:
     with warnings.catch_warnings():  # about the gains: the run itself warns
         warnings.simplefilter("ignore")
         m = build_master(
-            scenario, scenario.schemes[0], controller="reference", plant="ideal" if plant == "ideal" else "reference"
+            scenario,
+            scenario.schemes[0],
+            controller="reference",
+            plant="ideal" if plant == "ideal" else "reference",
+            starts=False,
         )
     with m:
         return m.result_bytes(scenario.end_time(stop_time), scenario.Ts, limits=_limits(scenario))

@@ -86,6 +86,30 @@ def test_content_hash_follows_the_robot_data(tmp_path):
     ref.free()
 
 
+def test_a_remembered_source_hash_is_the_computed_one_and_follows_the_robot(tmp_path, monkeypatch):
+    """The first source_hash of an FMU generates its files and remembers the hash in the cache; a later one reads
+    it without generating anything, and equals what generating gives; other robot data is another entry."""
+    from drrac_ctrl.fmu import build
+
+    monkeypatch.setenv("DRRAC_FMU_CACHE", str(tmp_path / "cache"))
+    spec = FmuSpec(plant.load_robot("two_link"), "controller")
+    first = build.source_hash(spec)
+    assert len(list((tmp_path / "cache" / "hashes").iterdir())) == 1
+
+    def no_generation(*args, **kwargs):
+        raise AssertionError("generated again")
+
+    with monkeypatch.context() as m:
+        m.setattr(build, "generated_files", no_generation)
+        assert build.source_hash(spec) == first
+    monkeypatch.setenv("DRRAC_FMU_CACHE", str(tmp_path / "fresh"))
+    assert build.source_hash(spec) == first  # generated again into an empty cache: the same
+    desc = (plant.robot.ROBOTS_DIR / "two_link.toml").read_text().replace("m = 3.0", "m = 3.5")
+    (tmp_path / "two_link.toml").write_text(desc)
+    assert build.source_hash(FmuSpec(plant.load_robot(tmp_path / "two_link.toml"), "controller")) != first
+    assert len(list((tmp_path / "fresh" / "hashes").iterdir())) == 2
+
+
 def _wrapper(folder: Path, version: str) -> Path:
     """A C compiler: gcc behind a script folder/cc that records its calls (--version ones in
     folder/versions) and answers --version with ``version``. Written anew through a temporary file, as an

@@ -114,10 +114,12 @@ class ReferenceController(PythonComponent):
 
     sampled = True
 
-    def __init__(self, name: str, robot: Robot):
+    def __init__(self, name: str, robot: Robot, *, starts: bool = True):
+        """``name`` of the instance, ``robot`` the robot it is made for; with ``starts`` False the start values
+        computed from the robot are NaN (:func:`drrac_ctrl.interface.expand`): a part to count, not to run."""
         super().__init__(name)
         self.robot = robot
-        self._at = self._declare_interface(interface.variables("controller", robot))
+        self._at = self._declare_interface(interface.variables("controller", robot, starts=starts))
         self._outputs = [row.name for row in interface.CONTROLLER if row.causality == "output"]
         self.controller: SampledController | None = None
 
@@ -183,10 +185,12 @@ class ReferencePlant(PythonComponent):
 
     sampled = False
 
-    def __init__(self, name: str, robot: Robot):
+    def __init__(self, name: str, robot: Robot, *, starts: bool = True):
+        """``name`` of the instance, ``robot`` the robot it is made for; with ``starts`` False the start values
+        computed from the robot are NaN (:func:`drrac_ctrl.interface.expand`): a part to count, not to run."""
         super().__init__(name)
         self.robot = robot
-        self._at = self._declare_interface(interface.variables("plant", robot))
+        self._at = self._declare_interface(interface.variables("plant", robot, starts=starts))
         derivative = self._at["der(qd)"]
         self._derivative_vrs = set(range(derivative.start, derivative.stop))
         self.opts: PlantOptions | None = None

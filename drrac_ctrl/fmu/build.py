@@ -115,7 +115,16 @@ def _copied_sources(spec: FmuSpec) -> list[Path]:
 
 def source_hash(spec: FmuSpec, sanitize: bool = False) -> str:
     """SHA-256 of what the FMU of ``spec`` is made of, except the compiler: C sources, FMI headers, the generated
-    files (without a GUID), this module and every flag, SANITIZE_FLAGS included with ``sanitize``."""
+    files (without a GUID), this module and every flag, SANITIZE_FLAGS included with ``sanitize``.
+
+    Generating the files takes the robot's default joint inertias (half a second, most of it importing
+    scipy.stats), so the hash is remembered in the FMU cache under a hash of everything the generator reads
+    (:func:`_generator_inputs`): a process that finds its FMUs in the cache generates nothing."""
+    memo = _memo_file(_generator_inputs(spec, sanitize))
+    try:
+        return memo.read_text()
+    except OSError:
+        pass
     h = hashlib.sha256()
     for group in flags(sanitize):
         h.update("\0".join(group).encode() + b"\0\0")
@@ -125,7 +134,44 @@ def source_hash(spec: FmuSpec, sanitize: bool = False) -> str:
     for name, text in generated_files(spec, guid="").items():
         h.update(name.encode() + b"\0" + text.encode() + b"\0")
     h.update(spec.kind.encode())
+    digest = h.hexdigest()
+    try:  # written whole, then renamed: a reader never sees half of it
+        memo.parent.mkdir(parents=True, exist_ok=True)
+        tmp = memo.with_name(f"{memo.name}.{os.getpid()}.{threading.get_ident()}")
+        tmp.write_text(digest)
+        os.replace(tmp, memo)
+    except OSError:  # no writable cache (a worker without one): computed again next time
+        pass
+    return digest
+
+
+# The generator's Python: these two packages (the robot data, the interface tables and the defaults it computes).
+_PACKAGES = (Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2] / "plant")
+
+
+def _generator_inputs(spec: FmuSpec, sanitize: bool) -> str:
+    """SHA-256 of everything :func:`source_hash` of ``spec`` (with ``sanitize``) is computed from: the flags, the
+    C sources and FMI headers, the Python sources of the packages plant and drrac_ctrl (the generator and what it
+    calls), numpy's and scipy's versions (their numerics give the robot defaults), the robot data, kind and FMI
+    version. The same inputs give the same generated files."""
+    import numpy
+    import scipy
+
+    h = hashlib.sha256()
+    for group in flags(sanitize):
+        h.update("\0".join(group).encode() + b"\0\0")
+    headers = sorted(fmi_headers_dir().glob(f"{spec.fmi_layer}*.h"))
+    python = sorted(p for pkg in _PACKAGES for p in pkg.rglob("*.py"))
+    for p in [*_copied_sources(spec), *headers, *python]:
+        h.update(str(p).encode() + b"\0" + p.read_bytes() + b"\0")
+    h.update(f"{numpy.__version__}\0{scipy.__version__}\0{spec.robot!r}\0{spec.kind}\0{spec.fmi}".encode())
     return h.hexdigest()
+
+
+def _memo_file(inputs: str) -> Path:
+    from .cache import cache_dir
+
+    return cache_dir() / "hashes" / inputs[:32]
 
 
 def _with_compiler(sources: str, cc: str | None) -> str:
