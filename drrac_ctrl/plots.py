@@ -133,7 +133,8 @@ def _top_view(ax, scenario: Scenario, runs: list[RunResult]) -> None:
         title="controlled point seen from above",
     )
     ax.grid(True, lw=0.3)
-    ax.legend(fontsize=8, loc="best", framealpha=0.9)
+    # Beside the axes: inside, the singular circle leaves no place where the legend hides nothing.
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.03, 1.0), borderaxespad=0.0, frameon=False)
 
 
 def plot_runs(scenario: Scenario, runs: list[RunResult], path: str | Path) -> Path:
