@@ -169,7 +169,8 @@ def test_a_worker_killed_mid_sweep_loses_no_row(cluster, tmp_path):
 
 
 def test_resume_after_an_interruption_runs_only_what_is_missing(cluster, tmp_path):
-    spec, out = spec_file(tmp_path, stop=4.0), tmp_path / "out"  # runs long enough to be caught mid-sweep
+    # 40 s runs: the sweep lasts seconds after its first rows, so the interrupt lands in it on a loaded machine too
+    spec, out = spec_file(tmp_path, stop=40.0), tmp_path / "out"
     proc = sweep_cli(str(spec), "--scheduler", cluster, "--out", str(out))
     wait_for_rows(out / "results.csv", 4, proc)
     proc.send_signal(signal.SIGINT)
