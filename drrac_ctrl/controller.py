@@ -4,6 +4,7 @@ One sample reads q, q' and the setpoints, and computes
   a*   = [a_d; alpha_d] + K_D([v_d; omega_d] - J q') + K_P V [eps_r; eps_e] - J'q'   (eqs. 6, 37-38)
   q''* = RAC / DARAC / DRRAC / VRRAC of a* from one SVD of the task Jacobian   (eqs. 6, 12, 24-26)
   tau  = M(q) q''* + f(q, q')                                                  (eq. 4)
+(Coulomb friction in f by the sign of q'(k), or with friction_sign = "commanded" of q'(k) + Ts q''*(k))
 or, with joint_control = "robust_independent", tau of the robust independent joint controller
 (:mod:`drrac_ctrl.joint`), which needs no dynamic model but remembers the previous sample;
 with rho = rho(sigma_min) of eq. (28). The task rows of [v; omega] come from the robot description
@@ -18,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant.dynamics import bias, mass_matrix
+from plant.dynamics import bias, friction_torque, mass_matrix
 from plant.ik import joint_limit_centre
 from plant.kinematics import jacobian, jdot_qd, tool_pose
-from plant.parameters import parameter, robot_value, validate
+from plant.parameters import Choices, parameter, robot_value, validate
 from plant.robot import Robot
 
 from .gains import LoopAnalysis, check_gains, check_robust_joint
@@ -42,6 +43,12 @@ from .laws import (
 from .orientation import ORIENTATION_FORMS, orientation_error, quat_to_rot, rotation_angle
 
 TASKS: tuple[str, ...] = ("position", "pose")
+FRICTION_SIGNS = Choices(
+    {
+        "measured": "Coulomb friction compensated by the sign of the measured velocity q'(k)",
+        "commanded": "Coulomb friction compensated by the sign of the commanded velocity q'(k) + Ts q''*(k)",
+    }
+)
 # At most this many sample instants in one communication step of a controller with memory (robust joint
 # control), which computes each of them in turn; the controller FMU's DRC_MAX_STEP_SAMPLES.
 MAX_STEP_SAMPLES = 100000
@@ -51,6 +58,15 @@ def sample_tolerance(t: float, Ts: float) -> float:
     """How far t may lie from k Ts and still be that sample instant: masters accumulate t += h, which
     drifts by a few ulps per step. The same rule as the controller FMU (fmu_src/model/controller.c)."""
     return 1e-6 * Ts + 1e-12 * abs(t)
+
+
+def commanded_velocity(qd: np.ndarray, qdd: np.ndarray, Ts: float) -> np.ndarray:
+    """The joint velocities q' + Ts q''* (n,) [rad/s] the law commands for the end of the sample, from ``qd``
+    [rad/s], ``qdd`` [rad/s^2] and the period ``Ts`` [s]; exactly 0 where it is 0 to within rounding (below
+    1e-9 (max |q'| + Ts max |q''*|)), as where DRRAC removes a velocity within one sample (eq. 27), so that
+    rounding does not pick a Coulomb torque. The same rule as the controller FMU (fmu_src/core/control.c)."""
+    w = qd + Ts * qdd
+    return np.where(np.abs(w) <= 1e-9 * (np.max(np.abs(qd)) + Ts * np.max(np.abs(qdd))), 0.0, w)
 
 
 def sample_instants(t: float, h: float, Ts: float, t0: float = 0.0) -> range:
@@ -138,6 +154,12 @@ class ControllerParams:
     gravity: bool = parameter(True, "computed torque (eq. 4) includes gravity")
     friction: bool = parameter(True, "computed torque (eq. 4) includes friction")
     armature: bool = parameter(True, "computed torque (eq. 4) includes the motor armature in M")
+    friction_sign: str = parameter(
+        "measured",
+        "computed torque (eq. 4) with friction: Coulomb friction by the sign of the measured velocity q'(k), or "
+        "of the commanded one q'(k) + Ts q''*(k) at the end of the sample; viscous friction by q'(k)",
+        items=FRICTION_SIGNS,
+    )
 
     def __post_init__(self) -> None:
         validate(self)
@@ -308,9 +330,12 @@ class SampledController:
             if advance:
                 self._memory = memory
         else:
+            commanded = p.friction and p.friction_sign == "commanded"
             tau = mass_matrix(self.robot, q, armature=p.armature) @ qdd + bias(
-                self.robot, q, qd, gravity=p.gravity, friction=p.friction
+                self.robot, q, qd, gravity=p.gravity, friction=p.friction and not commanded
             )
+            if commanded:  # a joint the law reverses within the sample is compensated in its new direction
+                tau = tau + friction_torque(self.robot, qd, direction=commanded_velocity(qd, qdd, p.Ts))
             qdd_est = np.zeros(n)
         return ControllerOutput(
             tau=tau,

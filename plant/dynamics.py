@@ -70,17 +70,20 @@ def _armature(robot: Robot) -> np.ndarray:
     return np.array([link.armature for link in robot.links])
 
 
-def friction_torque(robot: Robot, qd: np.ndarray) -> np.ndarray:
+def friction_torque(robot: Robot, qd: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
     """Link-side joint friction torques (n,) [N m]: viscous B G^2 q' + Coulomb |G| Tc[0] (q' > 0) or |G| Tc[1]
     (q' < 0), none at q' = 0.
 
-    ``robot`` gives each joint's B, Tc and G; ``qd`` (n,) are the joint velocities [rad/s].
+    ``robot`` gives each joint's B, Tc and G; ``qd`` (n,) are the joint velocities [rad/s]. ``direction`` (n,),
+    if given, is the velocity whose sign picks the Coulomb torque instead of q' (a controller compensating
+    friction by the velocity it commands); the viscous term stays on q'.
     """
     qd = np.asarray(qd, dtype=float)
+    v = qd if direction is None else np.asarray(direction, dtype=float)
     viscous = np.array([link.viscous for link in robot.links])
     c_pos = np.array([link.coulomb[0] for link in robot.links])
     c_neg = np.array([link.coulomb[1] for link in robot.links])
-    return viscous * qd + np.where(qd > 0, c_pos, np.where(qd < 0, c_neg, 0.0))
+    return viscous * qd + np.where(v > 0, c_pos, np.where(v < 0, c_neg, 0.0))
 
 
 def rnea(

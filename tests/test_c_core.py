@@ -668,6 +668,7 @@ def _random_params(robot: plant.Robot, task: str, scheme: str, form: str, rng: n
         gravity=bool(rng.integers(2)),
         friction=bool(rng.integers(2)),
         armature=bool(rng.integers(2)),
+        friction_sign=str(rng.choice(["measured", "commanded"])),
     )
     params = ControllerParams(**kw)
     return params, ctypes_params("controller", robot, params)
@@ -938,6 +939,8 @@ def _params(robot: plant.Robot, **kw):
         ("k_mu", 0.0),
         ("k_mu", -0.1),
         ("k_mu", math.nan),
+        ("friction_sign", 0),
+        ("friction_sign", 3),
     ],
 )
 def test_bad_parameters_are_named(cores, key, value):

@@ -101,6 +101,34 @@ def test_model_options_on_the_puma():
     assert np.linalg.norm(full.deg_velocity) == pytest.approx(np.linalg.norm(qd))
 
 
+def test_friction_sign_commanded_compensates_by_the_velocity_at_the_end_of_the_sample():
+    """friction_sign = "commanded": the Coulomb torque of each joint by the sign of q' + Ts q''* (none where that
+    is 0, as on the null space DRRAC stops within the sample), the viscous one by q'; where the law reverses a
+    slow joint within the sample the torque differs from the measured sign's by |G| (Tc[0] - Tc[1])."""
+    q = np.radians([10.0, -30.0, 40.0, 20.0, 50.0, -15.0])
+    qd = np.array([0.3, -0.002, 0.001, -0.5, 0.1, 0.6])
+    r_d = tip(PUMA, q) + np.array([0.05, -0.02, 0.03])
+    ctl = {
+        sign: SampledController(PUMA, ControllerParams(friction_sign=sign)).sample(q, qd, r_d)
+        for sign in ("measured", "commanded")
+    }
+    no_fric = SampledController(PUMA, ControllerParams(friction=False)).sample(q, qd, r_d)
+    qdd = ctl["commanded"].qdd_cmd
+    np.testing.assert_allclose(qdd, no_fric.qdd_cmd)
+    w = qd + 0.003 * qdd
+    w[3:] = 0.0  # the wrist spans the position task's null space: DRRAC commands it to rest (eq. 27)
+    assert np.allclose(qd[3:] + 0.003 * qdd[3:], 0.0, atol=1e-12)
+    assert np.sign(w[1]) == -np.sign(qd[1]) and np.sign(w[2]) == -np.sign(qd[2]) and w[0] > 0  # 2, 3 reversed
+    coulomb = [l.Tc[0] if u > 0 else (l.Tc[1] if u < 0 else 0.0) for l, u in zip(PUMA.links, w)]
+    fric = np.array([l.B * l.G**2 * v + abs(l.G) * c for l, v, c in zip(PUMA.links, qd, coulomb)])
+    np.testing.assert_allclose(ctl["commanded"].tau - no_fric.tau, fric, rtol=1e-9, atol=1e-12)
+    jump = [abs(PUMA.links[i].G) * (PUMA.links[i].Tc[0] - PUMA.links[i].Tc[1]) * np.sign(w[i]) for i in (1, 2)]
+    np.testing.assert_allclose((ctl["commanded"].tau - ctl["measured"].tau)[[0, 1, 2]], [0.0, *jump], atol=1e-9)
+    # Without friction in the model the option changes nothing.
+    off = SampledController(PUMA, ControllerParams(friction=False, friction_sign="commanded")).sample(q, qd, r_d)
+    np.testing.assert_array_equal(off.tau, no_fric.tau)
+
+
 def test_gravity_option_on_the_two_link():
     q, qd = np.array([0.4, 0.5]), np.zeros(2)
     on = SampledController(TWO_LINK, ControllerParams(**PAPER_2L)).sample(q, qd, [0.3, 0.6])
@@ -197,6 +225,7 @@ def test_gain_check_at_construction():
         ("sigma_0", float("nan"), "sigma_0"),
         ("kp_pos", "64", "kp_pos"),
         ("gravity", 1, "gravity"),
+        ("friction_sign", "desired", r"friction_sign.*'measured', 'commanded'"),
     ],
 )
 def test_params_validation(field, value, match):

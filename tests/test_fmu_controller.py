@@ -560,6 +560,8 @@ BAD_PARAMETERS = [
     ("beta", -0.1),
     ("k_mu", -0.1),
     ("k_mu", math.nan),
+    ("friction_sign", 0),
+    ("friction_sign", 3),
 ]
 
 

@@ -7,6 +7,7 @@ the only wrist freedom at q5 = 0.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -200,6 +201,27 @@ def test_vrrac_puma_exp2_ends_at_the_nearest_singular_point_without_a_flip():
     assert r.summary().passes == 0
     assert r.summary().final_pos_err == pytest.approx(np.linalg.norm(nearest - target), abs=1e-4)
     assert np.linalg.norm(columns(r.result, "controller.r")[-1] - nearest) < 3e-3
+
+
+@pytest.mark.slow
+def test_with_friction_compensated_by_the_commanded_velocity_vrrac_ends_at_the_nearest_singular_point():
+    """puma-exp2 with Coulomb friction in plant and controller, compensated by the sign of q' + Ts q''*, 20 s:
+    DRRAC and VRRAC both end at rest where the frictionless arm does, on the circle nearest the target, without
+    a pass (compensated by the measured sign VRRAC drifts away along the circle instead: README)."""
+    sc = load_scenario("puma-exp2").with_plant(friction=True)
+    sc = dataclasses.replace(sc, controller={**sc.controller, "friction": True, "friction_sign": "commanded"})
+    d3 = sc.robot.links[2].d
+    target = np.array(sc.setpoint["target"])
+    nearest = np.append(d3 * target[:2] / np.linalg.norm(target[:2]), target[2])
+    final = {}
+    for scheme in ("DRRAC", "VRRAC"):
+        r = run_scenario(sc, scheme, stop_time=20.0)
+        sm = r.summary()
+        assert sm.passes == 0 and np.max(sm.final_speeds) < 0.01, (scheme, sm)
+        assert np.linalg.norm(columns(r.result, "controller.r")[-1] - nearest) < 3e-3, scheme
+        final[scheme] = sm.final_pos_err
+        assert final[scheme] == pytest.approx(np.linalg.norm(nearest - target), abs=2e-5), scheme
+    assert final["VRRAC"] <= final["DRRAC"] + 1e-6
 
 
 def test_vrrac_puma_exp1_reaches_the_target_no_later_than_darac_without_self_motion():

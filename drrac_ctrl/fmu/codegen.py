@@ -212,7 +212,7 @@ PARAMS_STRUCTS = {
         "drc_ctrl_params",
         "control_params.h",
         ControllerParams,
-        {"scheme": "DRC_", "ori_error": "DRC_ORI_", "joint_control": "DRC_JOINT_"},
+        {"scheme": "DRC_", "ori_error": "DRC_ORI_", "joint_control": "DRC_JOINT_", "friction_sign": "DRC_FRICTION_"},
         {"DRC_MAX_STEP_SAMPLES": MAX_STEP_SAMPLES},
     ),
     "plant": ParamsStruct("drc_plant_params", "plant_params.h", PlantOptions, {}),

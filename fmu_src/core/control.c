@@ -255,6 +255,24 @@ void drc_resolve_vrrac(int m, int n, const double *sigma, const double *U, const
     }
 }
 
+/* w = q' + Ts q''*, the velocity the law commands for the end of the sample; exactly 0 where it is 0 to within
+ * rounding (below 1e-9 (max |q'| + Ts max |q''*|)), as where DRRAC removes a velocity within one sample, so
+ * that rounding does not pick a Coulomb torque. The rule of drrac_ctrl.controller.commanded_velocity. */
+static void commanded_velocity(int n, const double *qd, const double *qdd, double Ts, double *w)
+{
+    double qd_max = 0.0, qdd_max = 0.0, tol;
+    int i;
+    for (i = 0; i < n; ++i) {
+        qd_max = fmax(qd_max, fabs(qd[i]));
+        qdd_max = fmax(qdd_max, fabs(qdd[i]));
+    }
+    tol = 1e-9 * (qd_max + Ts * qdd_max);
+    for (i = 0; i < n; ++i) {
+        w[i] = qd[i] + Ts * qdd[i];
+        if (fabs(w[i]) <= tol) w[i] = 0.0;
+    }
+}
+
 void drc_ctrl_sample(const drc_robot *rb, const drc_ctrl_params *p, const drc_ctrl_in *in, drc_joint_state *js,
                      drc_ctrl_out *out)
 {
@@ -288,7 +306,16 @@ void drc_ctrl_sample(const drc_robot *rb, const drc_ctrl_params *p, const drc_ct
     drc_matvec_t(n, n, V, in->qd, out->deg_velocity);
     if (p->joint_control == DRC_JOINT_ROBUST_INDEPENDENT)
         drc_robust_joint(rb, p->joint_inertia, p->Ts, js, in->qd, out->qdd_cmd, out->tau, out->qdd_est);
-    else /* eq. (4): tau = M(q) q''* + f(q, q'), in one Newton-Euler pass */
+    else if (p->model.friction && p->friction_sign == DRC_FRICTION_COMMANDED) {
+        /* eq. (4) with Coulomb friction by the sign of q' + Ts q''*: a joint the law reverses within the
+         * sample is compensated in its new direction */
+        drc_model_opts rigid = p->model;
+        double w[DRC_N_JOINTS];
+        rigid.friction = 0;
+        drc_rnea_trig(rb, &t, in->qd, out->qdd_cmd, &rigid, out->tau);
+        commanded_velocity(n, in->qd, out->qdd_cmd, p->Ts, w);
+        for (i = 0; i < n; ++i) out->tau[i] += drc_friction(&rb->link[i], in->qd[i], w[i]);
+    } else /* eq. (4): tau = M(q) q''* + f(q, q'), in one Newton-Euler pass */
         drc_rnea_trig(rb, &t, in->qd, out->qdd_cmd, &p->model, out->tau);
 }
 
@@ -341,6 +368,8 @@ const char *drc_ctrl_check_params(const drc_robot *rb, const drc_ctrl_params *p)
     if (bad_flag(p->model.gravity)) return "model.gravity must be 0 or 1";
     if (bad_flag(p->model.friction)) return "model.friction must be 0 or 1";
     if (bad_flag(p->model.armature)) return "model.armature must be 0 or 1";
+    if (p->friction_sign != DRC_FRICTION_MEASURED && p->friction_sign != DRC_FRICTION_COMMANDED)
+        return "friction_sign must be 1 (measured) or 2 (commanded)";
     return NULL;
 }
 

@@ -20,10 +20,9 @@ double drc_coulomb(const drc_link *L, int dir)
     return fabs(L->G) * (dir > 0 ? L->Tc_pos : (dir < 0 ? L->Tc_neg : 0.0));
 }
 
-/* Link-side friction torque: viscous B G^2 qd + Coulomb |G| Tc by the sign of qd (0 at qd == 0). */
-static double friction(const drc_link *L, double qd)
+double drc_friction(const drc_link *L, double qd, double v)
 {
-    return drc_viscous(L, qd) + drc_coulomb(L, qd > 0.0 ? 1 : (qd < 0.0 ? -1 : 0));
+    return drc_viscous(L, qd) + drc_coulomb(L, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));
 }
 
 void drc_rnea_trig(const drc_robot *rb, const drc_trig *t, const double *qd, const double *qdd,
@@ -87,7 +86,7 @@ void drc_rnea_trig(const drc_robot *rb, const drc_trig *t, const double *qd, con
         /* tau_i = n_i . z_{i-1}, with z_{i-1} = R_i^T z0 = (0, sin alpha, cos alpha) in frame i */
         tau[i] = nm[1] * t->sa[i] + nm[2] * t->ca[i];
         if (opts->armature && qdd) tau[i] += L->Jm * L->G * L->G * qdd[i];
-        if (opts->friction) tau[i] += friction(L, qd[i]);
+        if (opts->friction) tau[i] += drc_friction(L, qd[i], qd[i]);
     }
 }
 

@@ -17,6 +17,9 @@ typedef struct {
  * positive direction (dir > 0), |G| Tc_neg in the negative (dir < 0), 0 for dir == 0. */
 double drc_viscous(const drc_link *L, double qd);
 double drc_coulomb(const drc_link *L, int dir);
+/* Link-side friction torque: viscous B G^2 qd + Coulomb |G| Tc by the sign of v (0 at v == 0); v = qd in the
+ * model f(q, qd), the commanded velocity in a controller compensating by it. */
+double drc_friction(const drc_link *L, double qd, double v);
 
 /* Inverse dynamics by recursive Newton-Euler: tau = M(q) qdd + f(q, qd). */
 void drc_rnea(const drc_robot *rb, const double *q, const double *qd, const double *qdd,
