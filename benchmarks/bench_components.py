@@ -28,9 +28,7 @@ from benchmarks.common import (
     Result,
     Section,
     measure,
-    parse_args,
-    print_environment,
-    print_result,
+    run_one,
     speedup,
     start,
 )
@@ -202,10 +200,7 @@ def run(opts: Options) -> Result:
 
 
 def main(argv: list[str] | None = None) -> int:
-    opts = parse_args(__doc__.splitlines()[0], argv)
-    print_environment(opts)
-    print_result(run(opts))
-    return 0
+    return run_one(__doc__, run, argv)
 
 
 if __name__ == "__main__":

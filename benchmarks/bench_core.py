@@ -37,10 +37,8 @@ from benchmarks.common import (
     Result,
     Section,
     measure,
-    parse_args,
-    print_environment,
-    print_result,
     ratio,
+    run_one,
     speedup,
 )
 from drrac_ctrl.controller import ControllerParams, SampledController
@@ -272,10 +270,7 @@ def pin_rk4(pin, pm, pd, q, qd, tau):
 
 
 def main(argv: list[str] | None = None) -> int:
-    opts = parse_args(__doc__.splitlines()[0], argv)
-    print_environment(opts)
-    print_result(run(opts))
-    return 0
+    return run_one(__doc__, run, argv)
 
 
 if __name__ == "__main__":

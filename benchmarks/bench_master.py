@@ -36,10 +36,8 @@ from benchmarks.common import (
     Result,
     Section,
     measure,
-    parse_args,
-    print_environment,
-    print_result,
     ratio,
+    run_one,
     start,
 )
 from drrac_ctrl.components import BOOLEAN, ENUMERATION, INTEGER, REAL, FMUComponent, expand
@@ -371,10 +369,7 @@ def run(opts: Options) -> Result:
 
 
 def main(argv: list[str] | None = None) -> int:
-    opts = parse_args(__doc__.splitlines()[0], argv)
-    print_environment(opts)
-    print_result(run(opts))
-    return 0
+    return run_one(__doc__, run, argv)
 
 
 if __name__ == "__main__":

@@ -201,3 +201,12 @@ def ratio(candidate: np.ndarray, baseline: np.ndarray, baseline_name: str) -> st
     """'1.35 x <baseline> [1.30 .. 1.41]' from the per-repeat ratios candidate / baseline."""
     r = candidate / baseline
     return f"{np.median(r):.2f} x {baseline_name} [{r.min():.2f} .. {r.max():.2f}]"
+
+
+def run_one(doc: str, run: Callable[[Options], Result], argv: list[str] | None = None) -> int:
+    """The command line of one benchmark module: its options (described by the first line of ``doc``, the module
+    docstring), the environment, then the table of ``run`` (the module's run(opts)); ``argv`` as sys.argv[1:]."""
+    opts = parse_args(doc.splitlines()[0], argv)
+    print_environment(opts)
+    print_result(run(opts))
+    return 0
