@@ -43,6 +43,17 @@ def _units(root: ET.Element, units: set[str], display: bool) -> None:
             ET.SubElement(unit, "DisplayUnit", name=DISPLAY_UNITS[u][0], factor=repr(DISPLAY_UNITS[u][1]))
 
 
+def _variable_attributes(vr: int, v) -> dict[str, str]:
+    """The attributes a variable ``v`` (an interface Scalar) with value reference ``vr`` has in FMI 2.0 and 3.0
+    alike; outputs and locals are calculated from the start values."""
+    attrs = dict(
+        name=v.name, valueReference=str(vr), description=v.description, causality=v.causality, variability=v.variability
+    )
+    if v.causality in ("output", "local"):
+        attrs["initial"] = "calculated"
+    return attrs
+
+
 def _categories_and_experiment(root: ET.Element, spec: FmuSpec) -> None:
     cats = ET.SubElement(root, "LogCategories")
     for name, text in _LOG_CATEGORIES:
@@ -110,16 +121,7 @@ def _fmi2_description(spec: FmuSpec, guid: str) -> str:
         ET.SubElement(tool, "ZeroOrderHold", periodVariable="Ts")
     mv = ET.SubElement(root, "ModelVariables")
     for vr, v in enumerate(variables):
-        attrs = dict(
-            name=v.name,
-            valueReference=str(vr),
-            description=v.description,
-            causality=v.causality,
-            variability=v.variability,
-        )
-        if v.causality in ("output", "local"):
-            attrs["initial"] = "calculated"
-        sv = ET.SubElement(mv, "ScalarVariable", attrs)
+        sv = ET.SubElement(mv, "ScalarVariable", _variable_attributes(vr, v))
         t = {}
         if v.declared_type:
             t["declaredType"] = v.declared_type
@@ -210,15 +212,7 @@ def _fmi3_description(spec: FmuSpec, guid: str) -> str:
     mv = ET.SubElement(root, "ModelVariables")
     tag = {REAL: "Float64", ENUMERATION: "Enumeration", BOOLEAN: "Boolean"}
     for i, v in enumerate(variables):
-        attrs = dict(
-            name=v.name,
-            valueReference=str(i),
-            description=v.description,
-            causality=v.causality,
-            variability=v.variability,
-        )
-        if v.causality in ("output", "local"):
-            attrs["initial"] = "calculated"
+        attrs = _variable_attributes(i, v)
         if v.declared_type:
             attrs["declaredType"] = v.declared_type
         if v.unit:
